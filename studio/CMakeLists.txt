@@ -1,0 +1,9 @@
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+add_executable(sylva
+    main.cpp
+    expand_command.cpp
+    memory.cpp
+)
+target_link_libraries(sylva PRIVATE sylva_lsystem CLI11::CLI11 fmt::fmt)

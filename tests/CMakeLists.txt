@@ -1,0 +1,5 @@
+include(GoogleTest)
+add_subdirectory(lsystem)
+if(SYLVA_BUILD_STUDIO)
+    add_subdirectory(studio)
+endif()
