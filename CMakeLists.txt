@@ -32,6 +32,19 @@ if(SYLVA_SANITIZE)
     add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
+# ---- Fuzzing (build/CI infrastructure; see fuzz/ and scripts/fuzz.sh) ----------------------
+# With SYLVA_FUZZ every target is instrumented for libFuzzer and built with ASan + UBSan; the
+# fuzz targets themselves add -fsanitize=fuzzer (libFuzzer's main) in fuzz/CMakeLists.txt.
+if(SYLVA_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+        message(FATAL_ERROR "SYLVA_FUZZ needs clang: configure with CC=clang CXX=clang++")
+    endif()
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                        -fno-omit-frame-pointer -g)
+    add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+# ---- end of fuzzing block -------------------------------------------------------------------
+
 # Headers are included from the repository root: #include "lsystem/grammar.h".
 set(SYLVA_ROOT_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}")
 

@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer grammar target with clang in build-fuzz/, replays the saved crash
+# regressions, then fuzzes for a fixed time from a seed corpus of example grammars.
+# Any crash, leak, timeout or sanitizer report fails; the input is kept in build-fuzz/artifacts/.
+#   scripts/fuzz.sh [seconds]      default: 60 (FUZZ_TIME), random seed unless FUZZ_SEED is set
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+root=$(dirname "$here")
+build_dir="$root/build-fuzz"
+seconds=${1:-${FUZZ_TIME:-60}}
+
+"$here/setup.sh"
+
+args=(-S "$root" -B "$build_dir"
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo
+      -DSYLVA_FUZZ=ON
+      -DSYLVA_BUILD_TESTS=OFF
+      -DSYLVA_BUILD_BENCH=OFF
+      -DSYLVA_BUILD_STUDIO=OFF)
+if [[ ! -f "$build_dir/CMakeCache.txt" ]] && command -v ninja >/dev/null 2>&1; then
+    args+=(-G Ninja)
+fi
+
+echo "fuzz: configuring $build_dir (clang, libFuzzer + ASan + UBSan)"
+CC=clang CXX=clang++ cmake --log-level=WARNING "${args[@]}"
+echo "fuzz: building grammar_fuzz"
+cmake --build "$build_dir" -j "$(nproc)" --target grammar_fuzz
+fuzzer="$build_dir/fuzz/grammar_fuzz"
+
+export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+artifacts="$build_dir/artifacts"
+mkdir -p "$artifacts"
+log="$build_dir/fuzz.log"
+
+# 1. Inputs that once crashed must not crash again.
+mapfile -d '' -t regressions < <(find "$root/fuzz/regressions" -type f \
+    ! -name '*.md' ! -name '.gitkeep' -print0 2>/dev/null | sort -z)
+if ((${#regressions[@]} > 0)); then
+    echo "fuzz: replaying ${#regressions[@]} saved regression input(s)"
+    if ! "$fuzzer" -timeout=10 -rss_limit_mb=2048 "${regressions[@]}" >"$log" 2>&1; then
+        tail -n 60 "$log" >&2
+        echo "fuzz: FAILED: a saved regression input in fuzz/regressions/ fails again" >&2
+        exit 1
+    fi
+fi
+
+# 2. The seed corpus: every example grammar, the seeds in fuzz/seeds/ and, when the shared
+# corpus of cpfg models is beside the repository, its .l files (libFuzzer cuts longer inputs to
+# -max_len). Copied into a fresh directory so that what libFuzzer adds stays out of the tree.
+corpus=$(mktemp -d "${TMPDIR:-/tmp}/sylva-fuzz-corpus.XXXXXX")
+trap 'rm -rf "$corpus"' EXIT
+n=0
+add_seed() {  # add_seed FILE: copies FILE under a unique name
+    n=$((n + 1))
+    cp "$1" "$corpus/seed-$n-$(basename "$1")"
+}
+while IFS= read -r -d '' f; do add_seed "$f"; done \
+    < <(find "$root/examples" "$root/fuzz/seeds" -type f \( -name '*.lsys' -o -name '*.l' \) \
+             -print0 2>/dev/null)
+shared_corpus="$root/../shared/corpus/vlab-cpfg"
+if [[ -d "$shared_corpus" ]]; then
+    while IFS= read -r -d '' f; do add_seed "$f"; done \
+        < <(find "$shared_corpus" -type f -name '*.l' -print0)
+fi
+echo "fuzz: $n seed input(s); fuzzing for ${seconds}s (log: $log)"
+
+seed_args=()
+if [[ -n "${FUZZ_SEED:-}" ]]; then
+    seed_args=(-seed="$FUZZ_SEED")
+fi
+start=$(date +%s)
+status=0
+"$fuzzer" "$corpus" "${seed_args[@]}" \
+    -dict="$root/fuzz/grammar.dict" \
+    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
+    -artifact_prefix="$artifacts/" -print_final_stats=1 >"$log" 2>&1 || status=$?
+elapsed=$(($(date +%s) - start))
+
+if ((status != 0)); then
+    # The report starts at the sanitizer's or libFuzzer's ERROR line; show it and what follows.
+    sed -n '/==[0-9]*==ERROR\|runtime error:\|ERROR: libFuzzer\|ALARM: working on\|out-of-memory/,$p' \
+        "$log" | head -n 120 >&2
+    echo "fuzz: FAILED (exit $status after ${elapsed}s); crashing input in $artifacts/:" >&2
+    ls -1t "$artifacts" | head -n 5 >&2
+    exit 1
+fi
+runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1 || true)
+echo "fuzz: passed: ${runs:-?} inputs in ${elapsed}s, ${cov:-cov: ?}, corpus $(ls "$corpus" | wc -l) inputs"
