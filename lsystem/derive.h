@@ -78,6 +78,7 @@ private:
     int stepsTotal_ = 0;
     LString current_;
     LString next_;
+    LString scratch_;  // decomposition passes
     std::vector<double> globals_;
     std::vector<StepStats> stats_;
     size_t peakBytes_ = 0;

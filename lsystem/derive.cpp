@@ -1,0 +1,1010 @@
+#include "lsystem/derive.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <thread>
+
+#include "lsystem/vm.h"
+
+namespace sylva::lsys {
+
+namespace {
+
+constexpr uint32_t kNoMatch = 0xffffffffu;
+constexpr size_t kParallelThreshold = 1u << 16;  // below this a step runs on one thread
+constexpr uint64_t kPhaseProductions = 0;
+constexpr uint64_t kPhaseDecomposition = 1;   // + pass number
+constexpr uint64_t kPhaseHomomorphism = 1000;  // + pass number
+constexpr uint64_t kChoiceSalt = 0x5a17c0de5eedull;
+
+/// How each symbol is rewritten by a rule set.
+enum class SymKind : uint8_t {
+    Copy,      ///< no production: the module is copied
+    Template,  ///< one unconditional context-free production with constant parameters
+    General,   ///< anything else: contexts, conditions, expressions, probabilities
+};
+
+struct Plan {
+    std::vector<SymKind> kind;
+    std::vector<uint32_t> tmpl;       // production index for Template symbols
+    std::vector<uint32_t> maxLen;     // most modules any production of the symbol writes
+    std::vector<uint32_t> maxParams;  // most parameters any production of the symbol writes
+    bool allSimple = true;            // no General symbol: count-then-fill applies
+    bool needsBrackets = false;       // some production has a context
+    bool sequential = false;          // some production writes globals: keep file order
+};
+
+Plan makePlan(const RuleSet& rules, size_t nsym) {
+    Plan plan;
+    plan.kind.assign(nsym, SymKind::Copy);
+    plan.tmpl.assign(nsym, 0);
+    plan.maxLen.assign(nsym, 1);
+    plan.maxParams.assign(nsym, 0);
+    for (size_t s = 0; s < nsym && s + 1 < rules.bySymStart.size(); ++s) {
+        uint32_t b = rules.bySymStart[s], e = rules.bySymStart[s + 1];
+        if (b == e) continue;
+        for (uint32_t k = b; k < e; ++k) {
+            const Production& p = rules.productions[rules.bySym[k]];
+            plan.maxLen[s] = std::max<uint32_t>(plan.maxLen[s], p.successor.size());
+            plan.maxParams[s] =
+                std::max<uint32_t>(plan.maxParams[s], static_cast<uint32_t>(p.successor.params.size()));
+            if (!p.contextFree()) plan.needsBrackets = true;
+            if (p.assignsGlobals) plan.sequential = true;
+        }
+        const Production& first = rules.productions[rules.bySym[b]];
+        bool simple = (e - b == 1) && first.contextFree() && !first.cond.present() &&
+                      !first.pre.present() && !first.post.present() && first.exprs.empty() &&
+                      first.probability < 0;
+        plan.kind[s] = simple ? SymKind::Template : SymKind::General;
+        plan.tmpl[s] = rules.bySym[b];
+        if (!simple) plan.allSimple = false;
+    }
+    return plan;
+}
+
+/// For each bracket, the index of its partner; kNoMatch for an unmatched `]`, size() for an
+/// unmatched `[`. Context matching jumps over branches with it instead of rescanning.
+void bracketTable(const LString& s, std::vector<uint32_t>& match) {
+    size_t n = s.size();
+    match.assign(n, 0);
+    std::vector<uint32_t> stack;
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t c = s.sym[i];
+        if (c == kSymPush) {
+            stack.push_back(static_cast<uint32_t>(i));
+        } else if (c == kSymPop) {
+            if (stack.empty()) {
+                match[i] = kNoMatch;
+            } else {
+                match[i] = stack.back();
+                match[stack.back()] = static_cast<uint32_t>(i);
+                stack.pop_back();
+            }
+        }
+    }
+    for (uint32_t open : stack) match[open] = static_cast<uint32_t>(n);
+}
+
+struct Job {
+    const Grammar* g = nullptr;
+    const RuleSet* rules = nullptr;
+    const Plan* plan = nullptr;
+    const LString* in = nullptr;
+    const LString* ctx = nullptr;         // string the contexts are matched in
+    const uint32_t* ctxIndex = nullptr;   // in-module -> ctx-module (null: identity)
+    const std::vector<uint32_t>* match = nullptr;  // bracket table of ctx
+    uint64_t seed = 0;
+    uint64_t step = 0;
+    uint64_t phase = 0;
+    double* globals = nullptr;
+    bool provenance = false;
+    uint64_t maxModules = 0;
+    uint64_t maxBytes = 0;
+    unsigned threads = 1;
+    int stepNumber = 0;  // for messages
+};
+
+struct ChunkError {
+    bool failed = false;
+    bool limit = false;
+    const Production* prod = nullptr;
+    std::string message;
+};
+
+/// Where a chunk writes: raw arrays with room for `capModules` modules and `capParams`
+/// parameters; offsets written to `paramStart` start at `paramBase`.
+struct Target {
+    uint32_t* sym = nullptr;
+    uint32_t* paramStart = nullptr;
+    double* params = nullptr;
+    uint32_t* origin = nullptr;  // null without provenance
+    uint64_t capModules = 0;
+    uint64_t capParams = 0;
+    uint64_t paramBase = 0;
+};
+
+/// Rewrites modules [b, e) of job.in into a Target.
+class ChunkRewriter {
+public:
+    ChunkRewriter(const Job& job, const Target& target) : job_(job), t_(target) {
+        env_.consts = job.g->program.consts.data();
+        env_.globals = job.globals;
+        code_ = job.g->program.code.data();
+        symOut_ = t_.sym;
+        psOut_ = t_.paramStart;
+        parOut_ = t_.params;
+        orgOut_ = t_.origin;
+    }
+
+    bool run(size_t b, size_t e) {
+        const LString& in = *job_.in;
+        const Plan& plan = *job_.plan;
+        for (size_t i = b; i < e && !error_.failed; ++i) {
+            uint32_t s = in.sym[i];
+            if (plan.kind[s] == SymKind::Copy) {
+                copy(i);
+                continue;
+            }
+            if (plan.kind[s] == SymKind::Template) {
+                const Production& p = job_.rules->productions[plan.tmpl[s]];
+                if (p.pred.arity == in.paramCount(i)) {
+                    emit(p, i);
+                    ++applied_;
+                } else {
+                    copy(i);
+                }
+                continue;
+            }
+            general(i);
+        }
+        return !error_.failed;
+    }
+
+    size_t modulesWritten() const { return o_; }
+    size_t paramsWritten() const { return po_; }
+    const ChunkError& error() const { return error_; }
+    uint64_t applied() const { return applied_; }
+
+private:
+    bool reserve(size_t modules, size_t params) {
+        if (o_ + modules > t_.capModules || po_ + params > t_.capParams) {
+            error_.failed = true;
+            error_.limit = true;
+            return false;
+        }
+        return true;
+    }
+
+    void copy(size_t i) {
+        const LString& in = *job_.in;
+        uint32_t pb = in.paramStart[i], pe = in.paramStart[i + 1];
+        if (!reserve(1, pe - pb)) return;
+        symOut_[o_] = in.sym[i];
+        psOut_[o_] = static_cast<uint32_t>(t_.paramBase + po_);
+        if (orgOut_) orgOut_[o_] = origin(i);
+        for (uint32_t k = pb; k < pe; ++k) parOut_[po_++] = in.params[k];
+        ++o_;
+    }
+
+    uint32_t origin(size_t i) const { return static_cast<uint32_t>(i); }
+
+    // Copies the successor template, then fills the parameters that need evaluation.
+    void emit(const Production& p, size_t i, double* frame = nullptr) {
+        const LString& t = p.successor;
+        size_t n = t.size();
+        size_t np = t.params.size();
+        if (!reserve(n, np)) return;
+        std::memcpy(symOut_ + o_, t.sym.data(), n * sizeof(uint32_t));
+        auto base = static_cast<uint32_t>(t_.paramBase + po_);
+        const uint32_t* tps = t.paramStart.data();
+        if (np == 0) {
+            std::fill(psOut_ + o_, psOut_ + o_ + n, base);
+        } else {
+            for (size_t k = 0; k < n; ++k) psOut_[o_ + k] = base + tps[k];
+            std::memcpy(parOut_ + po_, t.params.data(), np * sizeof(double));
+        }
+        if (orgOut_) std::fill(orgOut_ + o_, orgOut_ + o_ + n, origin(i));
+        for (const ParamExpr& x : p.exprs) {
+            double v = execute(code_, x.code, frame, env_);
+            if (!std::isfinite(v)) {
+                if (env_.loopLimitHit) {
+                    fail(p, "a loop ran more than 10 million times");
+                } else {
+                    fail(p, fmt::format("parameter {} of '{}' became {}", paramPosition(t, x.param),
+                                        moduleName(t, x.param), std::isnan(v) ? "NaN" : "infinite"));
+                }
+                return;
+            }
+            parOut_[po_ + x.param] = v;
+        }
+        o_ += n;
+        po_ += np;
+    }
+
+    static uint32_t paramPosition(const LString& t, uint32_t param) {
+        for (size_t k = 0; k < t.size(); ++k)
+            if (param < t.paramStart[k + 1]) return param - t.paramStart[k] + 1;
+        return 0;
+    }
+    std::string moduleName(const LString& t, uint32_t param) const {
+        for (size_t k = 0; k < t.size(); ++k)
+            if (param < t.paramStart[k + 1]) return job_.g->symbols[t.sym[k]];
+        return "?";
+    }
+
+    void fail(const Production& p, std::string message) {
+        error_.failed = true;
+        error_.prod = &p;
+        error_.message = std::move(message);
+    }
+
+    // Left context (ABOP section 1.8): walk toward the root, skipping ignored symbols and
+    // whole bracketed branches, stepping out of the current branch at `[`.
+    bool matchLeft(const Production& p, size_t ci, double* frame) const {
+        const LString& cs = *job_.ctx;
+        const std::vector<uint32_t>& match = *job_.match;
+        const std::vector<uint8_t>& skip = job_.g->contextSkip;
+        size_t pos = ci;
+        uint32_t off = 0;
+        for (const Pattern& q : p.left) off += q.arity;
+        for (size_t k = p.left.size(); k-- > 0;) {
+            const Pattern& q = p.left[k];
+            off -= q.arity;
+            size_t j = pos;
+            for (;;) {
+                if (j == 0) {
+                    if (!job_.g->ring) return false;
+                    return false;  // ring L-systems: later, see docs/grammar.md
+                }
+                --j;
+                uint32_t s = cs.sym[j];
+                if (s == kSymPop) {
+                    uint32_t m = match[j];
+                    if (m == kNoMatch) return false;
+                    j = m;  // the loop's --j steps before the `[`
+                    continue;
+                }
+                if (s == kSymPush) continue;
+                if (s < skip.size() && skip[s]) continue;
+                break;
+            }
+            if (cs.sym[j] != q.sym || cs.paramCount(j) != q.arity) return false;
+            const double* src = cs.params.data() + cs.paramStart[j];
+            for (uint32_t a = 0; a < q.arity; ++a) frame[off + a] = src[a];
+            pos = j;
+        }
+        return true;
+    }
+
+    // Right context: skip ignored symbols and whole branches the pattern does not name; fail
+    // at the `]` that closes the current branch.
+    bool matchRight(const Production& p, size_t ci, double* frame, uint32_t off) const {
+        const LString& cs = *job_.ctx;
+        const std::vector<uint32_t>& match = *job_.match;
+        const std::vector<uint8_t>& skip = job_.g->contextSkip;
+        size_t n = cs.size();
+        size_t pos = ci;
+        for (const Pattern& q : p.right) {
+            size_t j = pos + 1;
+            for (;; ++j) {
+                if (j >= n) return false;
+                uint32_t s = cs.sym[j];
+                if (s == kSymPush) {
+                    j = match[j];  // the loop's ++j steps past the `]`
+                    if (j >= n) return false;
+                    continue;
+                }
+                if (s == kSymPop) return false;
+                if (s < skip.size() && skip[s]) continue;
+                break;
+            }
+            if (cs.sym[j] != q.sym || cs.paramCount(j) != q.arity) return false;
+            const double* src = cs.params.data() + cs.paramStart[j];
+            for (uint32_t a = 0; a < q.arity; ++a) frame[off + a] = src[a];
+            off += q.arity;
+            pos = j;
+        }
+        return true;
+    }
+
+    // Binds the predecessor and contexts of production `pi` to module i and runs its
+    // pre-statements and condition. True when the production applies.
+    bool test(uint32_t pi, size_t i, double* frame) {
+        const Production& p = job_.rules->productions[pi];
+        const LString& in = *job_.in;
+        uint32_t leftArity = 0;
+        for (const Pattern& q : p.left) leftArity += q.arity;
+        const double* src = in.params.data() + in.paramStart[i];
+        for (uint32_t a = 0; a < p.pred.arity; ++a) frame[leftArity + a] = src[a];
+        size_t ci = job_.ctxIndex ? job_.ctxIndex[i] : i;
+        if (!p.left.empty() && !matchLeft(p, ci, frame)) return false;
+        if (!p.right.empty() && !matchRight(p, ci, frame, leftArity + p.pred.arity)) return false;
+        uint32_t formals = leftArity + p.pred.arity;
+        for (const Pattern& q : p.right) formals += q.arity;
+        for (uint32_t k = formals; k < p.frameSize; ++k) frame[k] = 0.0;
+        env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^ mix64(pi + 1);
+        env_.rng.counter = 0;
+        if (p.pre.present()) execute(code_, p.pre, frame, env_);
+        if (p.cond.present()) {
+            double c = execute(code_, p.cond, frame, env_);
+            if (env_.loopLimitHit) {
+                fail(p, "a loop ran more than 10 million times");
+                return false;
+            }
+            if (c == 0.0) return false;
+        }
+        return true;
+    }
+
+    void general(size_t i) {
+        const LString& in = *job_.in;
+        const RuleSet& rules = *job_.rules;
+        uint32_t s = in.sym[i];
+        uint32_t pc = in.paramCount(i);
+        double frame[256];
+        uint32_t b = rules.bySymStart[s], e = rules.bySymStart[s + 1];
+        int64_t chosen = -1;
+        candidates_.clear();
+        double total = 0;
+        for (uint32_t k = b; k < e; ++k) {
+            uint32_t pi = rules.bySym[k];
+            const Production& p = rules.productions[pi];
+            if (p.pred.arity != pc) continue;
+            if (!test(pi, i, frame)) {
+                if (error_.failed) return;
+                continue;
+            }
+            if (p.probability < 0) {
+                if (candidates_.empty()) chosen = pi;
+                break;
+            }
+            candidates_.push_back(pi);
+            total += p.probability;
+        }
+        if (!candidates_.empty()) {
+            // Choose by weight with a draw of its own, keyed by the module's position.
+            RandomStream r;
+            r.key = RandomStream::makeKey(job_.seed ^ kChoiceSalt, job_.step, job_.phase, i);
+            double u = r.uniform() * total;
+            chosen = candidates_.back();
+            for (uint32_t pi : candidates_) {
+                u -= rules.productions[pi].probability;
+                if (u < 0) {
+                    chosen = pi;
+                    break;
+                }
+            }
+            test(static_cast<uint32_t>(chosen), i, frame);  // rebind its frame
+        }
+        if (chosen < 0) {
+            copy(i);
+            return;
+        }
+        const Production& p = rules.productions[static_cast<size_t>(chosen)];
+        if (p.post.present()) execute(code_, p.post, frame, env_);
+        emit(p, i, frame);
+        ++applied_;
+    }
+
+    const Job& job_;
+    Target t_;
+    EvalEnv env_;
+    const Instr* code_ = nullptr;
+    uint32_t* symOut_ = nullptr;
+    uint32_t* psOut_ = nullptr;
+    double* parOut_ = nullptr;
+    uint32_t* orgOut_ = nullptr;
+    size_t o_ = 0, po_ = 0;
+    uint64_t applied_ = 0;
+    ChunkError error_;
+    std::vector<uint32_t> candidates_;
+};
+
+struct Bounds {
+    uint64_t modules = 0;
+    uint64_t params = 0;
+};
+
+// Upper bound of the output size of modules [b, e), from the plan's per-symbol maxima (exact
+// for count-then-fill plans).
+Bounds bound(const Job& job, size_t b, size_t e) {
+    const LString& in = *job.in;
+    const Plan& plan = *job.plan;
+    Bounds r;
+    for (size_t i = b; i < e; ++i) {
+        uint32_t s = in.sym[i];
+        uint32_t pc = in.paramCount(i);
+        if (plan.kind[s] == SymKind::Copy) {
+            r.modules += 1;
+            r.params += pc;
+        } else if (plan.kind[s] == SymKind::Template) {
+            const Production& p = job.rules->productions[plan.tmpl[s]];
+            if (p.pred.arity == pc) {
+                r.modules += p.successor.size();
+                r.params += p.successor.params.size();
+            } else {
+                r.modules += 1;
+                r.params += pc;
+            }
+        } else {
+            r.modules += std::max<uint32_t>(plan.maxLen[s], 1);
+            r.params += std::max<uint32_t>(plan.maxParams[s], pc);
+        }
+    }
+    return r;
+}
+
+uint64_t bytesFor(uint64_t modules, uint64_t params, bool provenance) {
+    return modules * (sizeof(uint32_t) * (provenance ? 3 : 2)) + params * sizeof(double);
+}
+
+Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params) {
+    Diagnostic d;
+    if (!job.g->files.empty()) d.file = job.g->files[0];
+    uint64_t bytes = bytesFor(modules, params, job.provenance) + job.in->bytesReserved();
+    if (modules > job.maxModules) {
+        d.message = fmt::format(
+            "step {}: the string would grow to at least {} modules, more than the limit of {}",
+            job.stepNumber, modules, job.maxModules);
+    } else {
+        d.message = fmt::format(
+            "step {}: the string would need at least {} MiB, more than the memory limit of "
+            "{} MiB",
+            job.stepNumber, bytes >> 20, job.maxBytes >> 20);
+    }
+    return d;
+}
+
+Diagnostic productionError(const Grammar& g, const Production& p, int step,
+                           const std::string& what, const char* kind) {
+    Diagnostic d;
+    if (p.loc.file < g.files.size()) d.file = g.files[p.loc.file];
+    d.line = p.loc.line;
+    d.col = p.loc.col;
+    d.message = fmt::format("step {}: {} in the {} at line {}", step, what, kind, p.loc.line);
+    return d;
+}
+
+const char* rulesKind(const Grammar& g, const RuleSet* r) {
+    if (r == &g.decomposition) return "decomposition production";
+    if (r == &g.homomorphism) return "homomorphism production";
+    return "production";
+}
+
+/// One parallel rewriting pass of `job.in` into `out`. Returns the number of modules a
+/// production applied to, or errors.
+struct PassResult {
+    uint64_t applied = 0;
+    std::vector<Diagnostic> errors;
+};
+
+PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffers) {
+    PassResult result;
+    const LString& in = *job.in;
+    size_t n = in.size();
+    unsigned threads = job.threads;
+    if (n < kParallelThreshold || job.plan->sequential) threads = 1;
+    threads = std::max(1u, std::min<unsigned>(threads, 64));
+
+    std::vector<size_t> cut(threads + 1);
+    for (unsigned t = 0; t <= threads; ++t) cut[t] = n * t / threads;
+
+    // Pass 1: bounds per chunk (exact for count-then-fill plans).
+    std::vector<Bounds> bounds(threads);
+    auto runBounds = [&](unsigned t) { bounds[t] = bound(job, cut[t], cut[t + 1]); };
+    if (threads == 1) {
+        runBounds(0);
+    } else {
+        std::vector<std::thread> pool;
+        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(runBounds, t);
+        runBounds(0);
+        for (auto& th : pool) th.join();
+    }
+    Bounds total;
+    for (const Bounds& b : bounds) {
+        total.modules += b.modules;
+        total.params += b.params;
+    }
+    bool exact = job.plan->allSimple;
+    auto overLimit = [&](uint64_t m, uint64_t p) {
+        if (m > job.maxModules) return true;
+        if (job.maxBytes != 0 && bytesFor(m, p, job.provenance) + in.bytesReserved() > job.maxBytes)
+            return true;
+        return false;
+    };
+    if (exact && overLimit(total.modules, total.params)) {
+        result.errors.push_back(limitError(job, total.modules, total.params));
+        return result;
+    }
+    // Caps: the bound, but never more than the limits allow (a conditional grammar's bound can
+    // be far above what it writes; it is then checked module by module).
+    auto capFor = [&](const Bounds& b, uint64_t& cm, uint64_t& cp) {
+        cm = b.modules;
+        cp = b.params;
+        cm = std::min<uint64_t>(cm, job.maxModules);
+        if (job.maxBytes != 0) {
+            uint64_t avail = job.maxBytes > in.bytesReserved() ? job.maxBytes - in.bytesReserved() : 0;
+            uint64_t perModule = sizeof(uint32_t) * (job.provenance ? 3 : 2);
+            cm = std::min<uint64_t>(cm, avail / perModule);
+            cp = std::min<uint64_t>(cp, avail / sizeof(double));
+        }
+        cm = std::min<uint64_t>(cm, 0xfffffff0ull);
+        cp = std::min<uint64_t>(cp, 0xfffffff0ull);
+    };
+
+    std::vector<ChunkError> errors(threads);
+    std::vector<uint64_t> applied(threads, 0);
+    std::vector<size_t> wroteM(threads, 0), wroteP(threads, 0);
+    auto targetOf = [&](LString& buf, uint64_t cm, uint64_t cp, size_t atM, size_t atP,
+                        uint64_t paramBase) {
+        Target t;
+        t.sym = buf.sym.data() + atM;
+        t.paramStart = buf.paramStart.data() + atM;
+        t.params = buf.params.data() + atP;
+        t.origin = job.provenance ? buf.origin.data() + atM : nullptr;
+        t.capModules = cm;
+        t.capParams = cp;
+        t.paramBase = paramBase;
+        return t;
+    };
+    auto sizeBuffer = [&](LString& buf, uint64_t m, uint64_t p) {
+        buf.sym.resize(m);
+        buf.paramStart.resize(m + 1);
+        buf.params.resize(p);
+        if (job.provenance) buf.origin.resize(m);
+    };
+    auto runAll = [&](auto&& runChunk) {
+        if (threads == 1) {
+            runChunk(0u);
+            return;
+        }
+        std::vector<std::thread> pool;
+        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(runChunk, t);
+        runChunk(0u);
+        for (auto& th : pool) th.join();
+    };
+    auto collect = [&]() -> bool {
+        for (unsigned t = 0; t < threads; ++t) {
+            const ChunkError& e = errors[t];
+            if (!e.failed) continue;
+            if (e.limit) {
+                result.errors.push_back(
+                    limitError(job, std::max<uint64_t>(total.modules, job.maxModules + 1),
+                               total.params));
+            } else {
+                result.errors.push_back(productionError(*job.g, *e.prod, job.stepNumber,
+                                                        e.message, rulesKind(*job.g, job.rules)));
+            }
+            return false;
+        }
+        for (uint64_t a : applied) result.applied += a;
+        return true;
+    };
+
+    if (exact) {
+        // Count-then-fill: every chunk writes in place at offsets known from the counts.
+        sizeBuffer(out, total.modules, total.params);
+        std::vector<size_t> atM(threads + 1, 0), atP(threads + 1, 0);
+        for (unsigned t = 0; t < threads; ++t) {
+            atM[t + 1] = atM[t] + bounds[t].modules;
+            atP[t + 1] = atP[t] + bounds[t].params;
+        }
+        runAll([&](unsigned t) {
+            ChunkRewriter w(job, targetOf(out, bounds[t].modules, bounds[t].params, atM[t],
+                                          atP[t], atP[t]));
+            w.run(cut[t], cut[t + 1]);
+            errors[t] = w.error();
+            applied[t] = w.applied();
+        });
+        out.paramStart[total.modules] = static_cast<uint32_t>(total.params);
+        if (!collect()) return result;
+        return result;
+    }
+
+    // Otherwise each chunk writes into a buffer sized by its bound (capped by the limits);
+    // chunk 0 writes into `out` itself and the others are appended after.
+    chunkBuffers.resize(threads - 1);
+    std::vector<uint64_t> capM(threads), capP(threads);
+    for (unsigned t = 0; t < threads; ++t) capFor(bounds[t], capM[t], capP[t]);
+    runAll([&](unsigned t) {
+        LString& buf = t == 0 ? out : chunkBuffers[t - 1];
+        sizeBuffer(buf, capM[t], capP[t]);
+        ChunkRewriter w(job, targetOf(buf, capM[t], capP[t], 0, 0, 0));
+        w.run(cut[t], cut[t + 1]);
+        errors[t] = w.error();
+        applied[t] = w.applied();
+        wroteM[t] = w.modulesWritten();
+        wroteP[t] = w.paramsWritten();
+        buf.sym.resize(wroteM[t]);
+        buf.paramStart.resize(wroteM[t] + 1);
+        buf.paramStart[wroteM[t]] = static_cast<uint32_t>(wroteP[t]);
+        buf.params.resize(wroteP[t]);
+        if (job.provenance) buf.origin.resize(wroteM[t]);
+    });
+    if (!collect()) return result;
+    if (threads == 1) return result;
+
+    size_t m = 0, p = 0;
+    for (unsigned t = 0; t < threads; ++t) {
+        m += wroteM[t];
+        p += wroteP[t];
+    }
+    if (overLimit(m, p)) {
+        result.errors.push_back(limitError(job, m, p));
+        return result;
+    }
+    std::vector<size_t> atM(threads, 0), atP(threads, 0);
+    for (unsigned t = 1; t < threads; ++t) {
+        atM[t] = atM[t - 1] + wroteM[t - 1];
+        atP[t] = atP[t - 1] + wroteP[t - 1];
+    }
+    sizeBuffer(out, m, p);
+    auto place = [&](unsigned t) {
+        const LString& c = chunkBuffers[t - 1];
+        size_t bm = atM[t], bp = atP[t];
+        std::memcpy(out.sym.data() + bm, c.sym.data(), c.size() * sizeof(uint32_t));
+        auto base = static_cast<uint32_t>(bp);
+        for (size_t k = 0; k < c.size(); ++k) out.paramStart[bm + k] = base + c.paramStart[k];
+        if (!c.params.empty())
+            std::memcpy(out.params.data() + bp, c.params.data(), c.params.size() * sizeof(double));
+        if (job.provenance)
+            std::memcpy(out.origin.data() + bm, c.origin.data(), c.size() * sizeof(uint32_t));
+    };
+    {
+        std::vector<std::thread> pool;
+        for (unsigned t = 2; t < threads; ++t) pool.emplace_back(place, t);
+        place(1);
+        for (auto& th : pool) th.join();
+    }
+    out.paramStart[m] = static_cast<uint32_t>(p);
+    return result;
+}
+
+/// Removes every `%` and the rest of its branch (to the `]` that closes it, or the end).
+void applyCut(LString& s) {
+    size_t n = s.size();
+    bool any = false;
+    for (size_t i = 0; i < n && !any; ++i) any = s.sym[i] == kSymCut;
+    if (!any) return;
+    bool prov = !s.origin.empty();
+    size_t w = 0, pw = 0;
+    size_t i = 0;
+    while (i < n) {
+        if (s.sym[i] == kSymCut) {
+            int depth = 0;
+            size_t j = i + 1;
+            for (; j < n; ++j) {
+                if (s.sym[j] == kSymPush) ++depth;
+                if (s.sym[j] == kSymPop) {
+                    if (depth == 0) break;
+                    --depth;
+                }
+            }
+            i = j;  // keep the `]` that closes the branch
+            continue;
+        }
+        uint32_t pb = s.paramStart[i], pe = s.paramStart[i + 1];
+        s.sym[w] = s.sym[i];
+        if (prov) s.origin[w] = s.origin[i];
+        s.paramStart[w] = static_cast<uint32_t>(pw);
+        for (uint32_t k = pb; k < pe; ++k) s.params[pw++] = s.params[k];
+        ++w;
+        ++i;
+    }
+    s.sym.resize(w);
+    s.paramStart.resize(w + 1);
+    s.paramStart[w] = static_cast<uint32_t>(pw);
+    s.params.resize(pw);
+    if (prov) s.origin.resize(w);
+}
+
+Diagnostic blockError(const Grammar& g, const char* block, const std::string& what) {
+    Diagnostic d;
+    if (!g.files.empty()) d.file = g.files[0];
+    d.message = fmt::format("{} block: {}", block, what);
+    return d;
+}
+
+unsigned threadCount(const DeriveOptions& o) {
+    if (o.threads != 0) return o.threads;
+    unsigned h = std::thread::hardware_concurrency();
+    return h == 0 ? 1 : h;
+}
+
+}  // namespace
+
+Derivation::Derivation(const Grammar& g, DeriveOptions o) : grammar_(&g), options_(std::move(o)) {}
+
+namespace {
+
+/// Runs decomposition passes on `s` (using `tmp` as the other buffer) until nothing applies
+/// or the maximum depth is reached, composing provenance.
+std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, uint64_t seed,
+                                  int step, double* globals, LString& s, LString& tmp,
+                                  std::vector<LString>& chunks) {
+    if (g.decomposition.empty()) return {};
+    Plan plan = makePlan(g.decomposition, g.symbols.size());
+    std::vector<uint32_t> match;
+    for (uint32_t pass = 0; pass < g.decomposition.maxDepth; ++pass) {
+        Job job;
+        job.g = &g;
+        job.rules = &g.decomposition;
+        job.plan = &plan;
+        job.in = &s;
+        job.ctx = &s;
+        if (plan.needsBrackets) {
+            bracketTable(s, match);
+            job.match = &match;
+        }
+        job.seed = seed;
+        job.step = static_cast<uint64_t>(step);
+        job.phase = kPhaseDecomposition + pass;
+        job.globals = globals;
+        job.provenance = !s.origin.empty() || opt.provenance;
+        job.maxModules = opt.maxModules;
+        job.maxBytes = opt.maxBytes;
+        job.threads = threadCount(opt);
+        job.stepNumber = step;
+        tmp.clear();
+        PassResult r = rewritePass(job, tmp, chunks);
+        if (!r.errors.empty()) return r.errors;
+        if (r.applied == 0) break;
+        if (job.provenance) {
+            // Compose: origin in the step's input, not in the decomposition's input.
+            if (!s.origin.empty())
+                for (uint32_t& o : tmp.origin) o = s.origin[o];
+        }
+        std::swap(s, tmp);
+    }
+    return {};
+}
+
+}  // namespace
+
+Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions options) {
+    Result<Derivation> r;
+    Derivation d(grammar, std::move(options));
+    d.seed_ = d.options_.seed.value_or(grammar.seed.value_or(0));
+    d.stepsTotal_ = d.options_.steps.value_or(grammar.derivationLength);
+    d.globals_.assign(grammar.globals.size(), 0.0);
+    EvalEnv env;
+    env.consts = grammar.program.consts.data();
+    env.globals = d.globals_.data();
+    env.seed = &d.seed_;
+    env.rng.key = RandomStream::makeKey(d.seed_, 0, 0x7fff, 0);
+    if (grammar.start.present()) {
+        execute(grammar.program.code.data(), grammar.start, nullptr, env);
+        if (env.loopLimitHit) {
+            r.diagnostics.push_back(blockError(grammar, "Start", "a loop ran more than 10 million times"));
+            return r;
+        }
+    }
+    d.current_ = grammar.axiom;
+    env.rng.key = RandomStream::makeKey(d.seed_, 0, 0x7ffe, 0);
+    for (const ParamExpr& x : grammar.axiomExprs) {
+        double v = execute(grammar.program.code.data(), x.code, nullptr, env);
+        if (!std::isfinite(v)) {
+            Diagnostic diag;
+            if (!grammar.files.empty()) diag.file = grammar.files[grammar.axiomLoc.file];
+            diag.line = grammar.axiomLoc.line;
+            diag.col = grammar.axiomLoc.col;
+            diag.message = fmt::format("axiom parameter became {}", std::isnan(v) ? "NaN" : "infinite");
+            r.diagnostics.push_back(diag);
+            return r;
+        }
+        d.current_.params[x.param] = v;
+    }
+    if (d.options_.provenance) {
+        d.current_.origin.resize(d.current_.size());
+        for (size_t i = 0; i < d.current_.size(); ++i) d.current_.origin[i] = static_cast<uint32_t>(i);
+    }
+    std::vector<LString> chunks;
+    std::vector<Diagnostic> errs = decompose(grammar, d.options_, d.seed_, 0, d.globals_.data(),
+                                             d.current_, d.scratch_, chunks);
+    if (!errs.empty()) {
+        r.diagnostics = std::move(errs);
+        return r;
+    }
+    if (grammar.hasCut) applyCut(d.current_);
+    if (grammar.hasQueryModules && d.options_.queryHook) d.options_.queryHook(d.current_, 0);
+    d.peakBytes_ = d.current_.bytesReserved();
+    r.value = std::move(d);
+    return r;
+}
+
+std::vector<Diagnostic> Derivation::step() {
+    const Grammar& g = *grammar_;
+    auto t0 = std::chrono::steady_clock::now();
+    int stepNumber = stepsDone_ + 1;
+    EvalEnv env;
+    env.consts = g.program.consts.data();
+    env.globals = globals_.data();
+    env.seed = &seed_;
+    std::vector<double> savedGlobals = globals_;
+    auto restore = [&](std::vector<Diagnostic> e) {
+        globals_ = savedGlobals;
+        return e;
+    };
+    if (g.startEach.present()) {
+        env.rng.key = RandomStream::makeKey(seed_, static_cast<uint64_t>(stepNumber), 0x7ffd, 0);
+        execute(g.program.code.data(), g.startEach, nullptr, env);
+        if (env.loopLimitHit)
+            return restore({blockError(g, "StartEach", "a loop ran more than 10 million times")});
+    }
+    Plan plan = makePlan(g.productions, g.symbols.size());
+    std::vector<uint32_t> match;
+    Job job;
+    job.g = &g;
+    job.rules = &g.productions;
+    job.plan = &plan;
+    job.in = &current_;
+    job.ctx = &current_;
+    if (plan.needsBrackets) {
+        bracketTable(current_, match);
+        job.match = &match;
+    }
+    job.seed = seed_;
+    job.step = static_cast<uint64_t>(stepNumber);
+    job.phase = kPhaseProductions;
+    job.globals = globals_.data();
+    job.provenance = options_.provenance;
+    job.maxModules = options_.maxModules;
+    job.maxBytes = options_.maxBytes;
+    job.threads = threadCount(options_);
+    job.stepNumber = stepNumber;
+    next_.clear();
+    std::vector<LString> chunks;
+    PassResult r = rewritePass(job, next_, chunks);
+    if (!r.errors.empty()) return restore(std::move(r.errors));
+    size_t working = current_.bytesReserved() + next_.bytesReserved();
+    std::vector<Diagnostic> errs =
+        decompose(g, options_, seed_, stepNumber, globals_.data(), next_, scratch_, chunks);
+    if (!errs.empty()) return restore(std::move(errs));
+    if (g.hasCut) applyCut(next_);
+    if (g.endEach.present()) {
+        env.rng.key = RandomStream::makeKey(seed_, static_cast<uint64_t>(stepNumber), 0x7ffc, 0);
+        env.loopBudget = 10'000'000;
+        execute(g.program.code.data(), g.endEach, nullptr, env);
+        if (env.loopLimitHit)
+            return restore({blockError(g, "EndEach", "a loop ran more than 10 million times")});
+    }
+    std::swap(current_, next_);
+    ++stepsDone_;
+    if (g.hasQueryModules && options_.queryHook) options_.queryHook(current_, stepNumber);
+    auto t1 = std::chrono::steady_clock::now();
+    StepStats st;
+    st.step = stepNumber;
+    st.seconds = std::chrono::duration<double>(t1 - t0).count();
+    st.modules = current_.size();
+    st.params = current_.params.size();
+    st.bytes = current_.bytesUsed();
+    stats_.push_back(st);
+    working = std::max(working, current_.bytesReserved() + next_.bytesReserved() +
+                                    scratch_.bytesReserved());
+    peakBytes_ = std::max(peakBytes_, working);
+    return {};
+}
+
+std::vector<Diagnostic> Derivation::finish() {
+    const Grammar& g = *grammar_;
+    if (!g.end.present()) return {};
+    EvalEnv env;
+    env.consts = g.program.consts.data();
+    env.globals = globals_.data();
+    env.seed = &seed_;
+    env.rng.key = RandomStream::makeKey(seed_, static_cast<uint64_t>(stepsDone_), 0x7ffb, 0);
+    execute(g.program.code.data(), g.end, nullptr, env);
+    if (env.loopLimitHit) return {blockError(g, "End", "a loop ran more than 10 million times")};
+    return {};
+}
+
+Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const DeriveOptions& options) {
+    Result<LString> r;
+    if (g.homomorphism.empty()) {
+        r.value = s;
+        return r;
+    }
+    Plan plan = makePlan(g.homomorphism, g.symbols.size());
+    std::vector<uint32_t> match;
+    if (plan.needsBrackets) bracketTable(s, match);
+    uint64_t seed = g.homomorphism.seed.value_or(options.seed.value_or(g.seed.value_or(0)));
+    std::vector<double> globals(g.globals.size(), 0.0);
+    LString cur, next;
+    std::vector<LString> chunks;
+    const LString* in = &s;
+    bool multi = g.homomorphism.maxDepth > 1;
+    for (uint32_t pass = 0; pass < g.homomorphism.maxDepth; ++pass) {
+        Job job;
+        job.g = &g;
+        job.rules = &g.homomorphism;
+        job.plan = &plan;
+        job.in = in;
+        // Contexts are always matched in the derived string, not in what the homomorphism
+        // made of it (cpfg manual 4.3.2): later passes map each module back to its origin.
+        job.ctx = &s;
+        job.ctxIndex = pass == 0 ? nullptr : in->origin.data();
+        job.match = plan.needsBrackets ? &match : nullptr;
+        job.seed = seed;
+        job.step = 0;
+        job.phase = kPhaseHomomorphism + pass;
+        job.globals = globals.data();
+        job.provenance = multi || options.provenance;
+        job.maxModules = options.maxModules;
+        job.maxBytes = options.maxBytes;
+        job.threads = threadCount(options);
+        job.stepNumber = 0;
+        next.clear();
+        PassResult pr = rewritePass(job, next, chunks);
+        if (!pr.errors.empty()) {
+            r.diagnostics = std::move(pr.errors);
+            return r;
+        }
+        if (pass > 0 && job.provenance)
+            for (uint32_t& o : next.origin) o = in->origin[o];
+        std::swap(cur, next);
+        in = &cur;
+        if (pr.applied == 0) break;
+    }
+    if (!options.provenance) cur.origin.clear();
+    r.value = std::move(cur);
+    return r;
+}
+
+Result<LString> Derivation::interpreted() const {
+    return applyHomomorphism(*grammar_, current_, options_);
+}
+
+Result<LString> derive(const Grammar& grammar, const DeriveOptions& options) {
+    Result<LString> r;
+    Result<Derivation> d = Derivation::begin(grammar, options);
+    if (!d.ok()) {
+        r.diagnostics = std::move(d.diagnostics);
+        return r;
+    }
+    while (d.value->stepsDone() < d.value->stepsTotal()) {
+        std::vector<Diagnostic> e = d.value->step();
+        if (!e.empty()) {
+            r.diagnostics = std::move(e);
+            return r;
+        }
+    }
+    std::vector<Diagnostic> e = d.value->finish();
+    if (!e.empty()) {
+        r.diagnostics = std::move(e);
+        return r;
+    }
+    r.value = std::move(d.value->string());
+    return r;
+}
+
+Result<std::vector<LString>> deriveAllSteps(const Grammar& grammar, const DeriveOptions& options) {
+    Result<std::vector<LString>> r;
+    Result<Derivation> d = Derivation::begin(grammar, options);
+    if (!d.ok()) {
+        r.diagnostics = std::move(d.diagnostics);
+        return r;
+    }
+    std::vector<LString> all;
+    all.push_back(d.value->string());
+    while (d.value->stepsDone() < d.value->stepsTotal()) {
+        std::vector<Diagnostic> e = d.value->step();
+        if (!e.empty()) {
+            r.diagnostics = std::move(e);
+            return r;
+        }
+        all.push_back(d.value->string());
+    }
+    std::vector<Diagnostic> e = d.value->finish();
+    if (!e.empty()) {
+        r.diagnostics = std::move(e);
+        return r;
+    }
+    r.value = std::move(all);
+    return r;
+}
+
+}  // namespace sylva::lsys

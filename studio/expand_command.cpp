@@ -1,0 +1,203 @@
+// `sylva expand`: derive a grammar's string and write it as text or JSON.
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "lsystem/derive.h"
+#include "lsystem/parse.h"
+#include "lsystem/text.h"
+#include "studio/commands.h"
+#include "studio/memory.h"
+
+namespace sylva::studio {
+
+namespace {
+
+struct ExpandOptions {
+    std::string file;
+    std::optional<int> steps;
+    std::optional<uint64_t> seed;
+    std::string format = "text";
+    bool interpreted = false;
+    bool allSteps = false;
+    bool stats = false;
+    uint64_t maxModules = 50'000'000;
+    std::optional<uint64_t> maxMemoryMiB;
+    unsigned threads = 0;
+};
+
+void printDiagnostics(const std::vector<lsys::Diagnostic>& ds) {
+    for (const lsys::Diagnostic& d : ds) std::fputs(lsys::formatDiagnostic(d).c_str(), stderr);
+}
+
+bool writeAll(const std::string& s) {
+    return std::fwrite(s.data(), 1, s.size(), stdout) == s.size();
+}
+
+std::string humanBytes(uint64_t b) {
+    if (b >= (1ull << 30)) return fmt::format("{:.2f} GiB", static_cast<double>(b) / (1ull << 30));
+    if (b >= (1ull << 20)) return fmt::format("{:.2f} MiB", static_cast<double>(b) / (1ull << 20));
+    if (b >= (1ull << 10)) return fmt::format("{:.2f} KiB", static_cast<double>(b) / (1ull << 10));
+    return fmt::format("{} B", b);
+}
+
+void printStats(const lsys::Grammar& g, const lsys::Derivation& d, const lsys::LString& shown,
+                double parseSeconds, double outputSeconds) {
+    std::string out;
+    out += fmt::format("length: {} modules, {} parameters\n", shown.size(), shown.params.size());
+    std::vector<uint64_t> counts(g.symbols.size(), 0);
+    for (uint32_t s : shown.sym) ++counts[s];
+    out += "symbols:";
+    for (size_t i = 0; i < counts.size(); ++i)
+        if (counts[i] != 0) out += fmt::format(" {}={}", g.symbols[i], counts[i]);
+    out += '\n';
+    out += fmt::format("parse: {:.3f} ms\n", parseSeconds * 1e3);
+    for (const lsys::StepStats& s : d.stats()) {
+        double rate = s.seconds > 0 ? static_cast<double>(s.modules) / s.seconds / 1e6 : 0;
+        out += fmt::format("step {}: {:.3f} ms, {} modules, {} parameters, {} ({:.1f} M modules/s)\n",
+                           s.step, s.seconds * 1e3, s.modules, s.params, humanBytes(s.bytes), rate);
+    }
+    out += fmt::format("string memory: {} now ({:.2f} bytes per module), peak working set {}\n",
+                       humanBytes(d.string().bytesUsed()),
+                       d.string().empty() ? 0.0
+                                          : static_cast<double>(d.string().bytesUsed()) /
+                                                static_cast<double>(d.string().size()),
+                       humanBytes(d.peakBytes()));
+    out += fmt::format("output: {:.3f} ms\n", outputSeconds * 1e3);
+    out += fmt::format("process peak resident memory: {}\n", humanBytes(peakResidentBytes()));
+    std::fputs(out.c_str(), stderr);
+}
+
+int runExpand(const ExpandOptions& o) {
+    using Clock = std::chrono::steady_clock;
+    auto t0 = Clock::now();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(o.file, ec)) {
+        std::fputs(fmt::format("{}: error: no such grammar file\n", o.file).c_str(), stderr);
+        return kExitInput;
+    }
+    lsys::Result<lsys::Grammar> parsed = lsys::parseGrammarFile(o.file);
+    if (!parsed.ok()) {
+        printDiagnostics(parsed.diagnostics);
+        std::fputs(fmt::format("{} error{} in {}\n", parsed.diagnostics.size(),
+                               parsed.diagnostics.size() == 1 ? "" : "s", o.file)
+                       .c_str(),
+                   stderr);
+        return kExitInput;
+    }
+    const lsys::Grammar& g = *parsed.value;
+    auto t1 = Clock::now();
+
+    lsys::DeriveOptions opt;
+    opt.steps = o.steps;
+    opt.seed = o.seed;
+    opt.maxModules = o.maxModules;
+    opt.threads = o.threads;
+    if (o.maxMemoryMiB) {
+        opt.maxBytes = *o.maxMemoryMiB << 20;
+    } else {
+        // Stay well inside what the machine has, so a runaway grammar stops with a message
+        // instead of meeting the out-of-memory killer.
+        uint64_t avail = availableMemoryBytes();
+        opt.maxBytes = avail / 10 * 6;
+    }
+    lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(g, opt);
+    if (!d.ok()) {
+        printDiagnostics(d.diagnostics);
+        return kExitRuntime;
+    }
+    bool json = o.format == "json";
+    std::string out;
+    auto emit = [&](const lsys::LString& s) {
+        if (json) out += lsys::toJson(s, g);
+        else lsys::appendText(out, s, 0, s.size(), g);
+        out += '\n';
+    };
+    auto shownString = [&](lsys::LString& holder) -> const lsys::LString* {
+        if (!o.interpreted) return &d.value->string();
+        lsys::Result<lsys::LString> h = d.value->interpreted();
+        if (!h.ok()) {
+            printDiagnostics(h.diagnostics);
+            return nullptr;
+        }
+        holder = std::move(*h.value);
+        return &holder;
+    };
+    lsys::LString holder;
+    double outputSeconds = 0;
+    auto timedEmit = [&](const lsys::LString& s) {
+        auto a = Clock::now();
+        emit(s);
+        outputSeconds += std::chrono::duration<double>(Clock::now() - a).count();
+    };
+    if (o.allSteps) {
+        const lsys::LString* s = shownString(holder);
+        if (!s) return kExitRuntime;
+        timedEmit(*s);
+    }
+    while (d.value->stepsDone() < d.value->stepsTotal()) {
+        std::vector<lsys::Diagnostic> e = d.value->step();
+        if (!e.empty()) {
+            printDiagnostics(e);
+            return kExitRuntime;
+        }
+        if (o.allSteps) {
+            const lsys::LString* s = shownString(holder);
+            if (!s) return kExitRuntime;
+            timedEmit(*s);
+        }
+    }
+    std::vector<lsys::Diagnostic> e = d.value->finish();
+    if (!e.empty()) {
+        printDiagnostics(e);
+        return kExitRuntime;
+    }
+    const lsys::LString* last = shownString(holder);
+    if (!last) return kExitRuntime;
+    if (!o.allSteps) timedEmit(*last);
+    auto a = Clock::now();
+    // Nothing reaches standard output before the whole derivation has succeeded.
+    if (!writeAll(out) || std::fflush(stdout) != 0) {
+        std::fputs("error: cannot write the output\n", stderr);
+        return kExitRuntime;
+    }
+    outputSeconds += std::chrono::duration<double>(Clock::now() - a).count();
+    if (o.stats)
+        printStats(g, *d.value, *last, std::chrono::duration<double>(t1 - t0).count(),
+                   outputSeconds);
+    return kExitOk;
+}
+
+}  // namespace
+
+void addExpandCommand(CLI::App& app, std::function<int()>& run) {
+    auto o = std::make_shared<ExpandOptions>();
+    CLI::App* cmd = app.add_subcommand("expand", "Derive a grammar's string and write it");
+    cmd->add_option("file", o->file, "Grammar file (.lsys, cpfg syntax)")->required();
+    cmd->add_option("-n,--steps", o->steps, "Derivation steps (overrides 'derivation length')")
+        ->check(CLI::Range(0, 1000000000));
+    cmd->add_option("--seed", o->seed, "Random seed (overrides the grammar's 'seed:')");
+    cmd->add_option("--format", o->format, "Output format")
+        ->check(CLI::IsMember({"text", "json"}));
+    cmd->add_flag("--interpreted", o->interpreted,
+                  "Write the string after the homomorphism (what the turtle reads)");
+    cmd->add_flag("--all-steps", o->allSteps, "Write one line per step, from the axiom on");
+    cmd->add_flag("--stats", o->stats,
+                  "Write length, symbol counts, time per step and memory to standard error");
+    cmd->add_option("--max-modules", o->maxModules,
+                    "Stop with an error if the string would exceed this many modules")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--max-memory", o->maxMemoryMiB,
+                    "Memory limit for the string in MiB (default: 60% of available memory)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--threads", o->threads, "Worker threads (0: all cores; same result)");
+    cmd->callback([o, &run]() { run = [o]() { return runExpand(*o); }; });
+}
+
+}  // namespace sylva::studio
