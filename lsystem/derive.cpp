@@ -20,6 +20,7 @@ constexpr uint64_t kPhaseProductions = 0;
 constexpr uint64_t kPhaseDecomposition = 1;   // + pass number
 constexpr uint64_t kPhaseHomomorphism = 1000;  // + pass number
 constexpr uint64_t kChoiceSalt = 0x5a17c0de5eedull;
+constexpr uint64_t kLoopBudget = 10'000'000;  // backward jumps one module's code may take
 
 /// How each symbol is rewritten by a rule set.
 enum class SymKind : uint8_t {
@@ -328,7 +329,14 @@ private:
         for (uint32_t k = formals; k < p.frameSize; ++k) frame[k] = 0.0;
         env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^ mix64(pi + 1);
         env_.rng.counter = 0;
-        if (p.pre.present()) execute(code_, p.pre, frame, env_);
+        env_.loopBudget = kLoopBudget;
+        if (p.pre.present()) {
+            execute(code_, p.pre, frame, env_);
+            if (env_.loopLimitHit) {
+                fail(p, "a loop ran more than 10 million times");
+                return false;
+            }
+        }
         if (p.cond.present()) {
             double c = execute(code_, p.cond, frame, env_);
             if (env_.loopLimitHit) {
@@ -385,7 +393,13 @@ private:
             return;
         }
         const Production& p = rules.productions[static_cast<size_t>(chosen)];
-        if (p.post.present()) execute(code_, p.post, frame, env_);
+        if (p.post.present()) {
+            execute(code_, p.post, frame, env_);
+            if (env_.loopLimitHit) {
+                fail(p, "a loop ran more than 10 million times");
+                return;
+            }
+        }
         emit(p, i, frame);
         ++applied_;
     }
@@ -442,11 +456,12 @@ uint64_t bytesFor(uint64_t modules, uint64_t params, bool provenance) {
     return modules * (sizeof(uint32_t) * (provenance ? 3 : 2)) + params * sizeof(double);
 }
 
-Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params) {
+Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params,
+                      bool memory = false) {
     Diagnostic d;
     if (!job.g->files.empty()) d.file = job.g->files[0];
     uint64_t bytes = bytesFor(modules, params, job.provenance) + job.in->bytesReserved();
-    if (modules > job.maxModules) {
+    if (modules > job.maxModules && !memory) {
         d.message = fmt::format(
             "step {}: the string would grow to at least {} modules, more than the limit of {}",
             job.stepNumber, modules, job.maxModules);
@@ -517,7 +532,8 @@ PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffer
         return false;
     };
     if (exact && overLimit(total.modules, total.params)) {
-        result.errors.push_back(limitError(job, total.modules, total.params));
+        result.errors.push_back(limitError(job, total.modules, total.params,
+                                           total.modules <= job.maxModules));
         return result;
     }
     // Caps: the bound, but never more than the limits allow (a conditional grammar's bound can
@@ -537,6 +553,7 @@ PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffer
     };
 
     std::vector<ChunkError> errors(threads);
+    std::vector<uint8_t> capModuleLimited(threads, 1);
     std::vector<uint64_t> applied(threads, 0);
     std::vector<size_t> wroteM(threads, 0), wroteP(threads, 0);
     auto targetOf = [&](LString& buf, uint64_t cm, uint64_t cp, size_t atM, size_t atP,
@@ -572,9 +589,11 @@ PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffer
             const ChunkError& e = errors[t];
             if (!e.failed) continue;
             if (e.limit) {
-                result.errors.push_back(
-                    limitError(job, std::max<uint64_t>(total.modules, job.maxModules + 1),
-                               total.params));
+                // Which cap was hit: the module limit, or the memory limit below it.
+                bool memory = job.maxBytes != 0 && capModuleLimited[t] == 0;
+                result.errors.push_back(limitError(
+                    job, memory ? total.modules : std::max<uint64_t>(total.modules, job.maxModules + 1),
+                    total.params, memory));
             } else {
                 result.errors.push_back(productionError(*job.g, *e.prod, job.stepNumber,
                                                         e.message, rulesKind(*job.g, job.rules)));
@@ -609,7 +628,13 @@ PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffer
     // chunk 0 writes into `out` itself and the others are appended after.
     chunkBuffers.resize(threads - 1);
     std::vector<uint64_t> capM(threads), capP(threads);
-    for (unsigned t = 0; t < threads; ++t) capFor(bounds[t], capM[t], capP[t]);
+    for (unsigned t = 0; t < threads; ++t) {
+        capFor(bounds[t], capM[t], capP[t]);
+        capModuleLimited[t] = capM[t] == std::min<uint64_t>(bounds[t].modules, job.maxModules) &&
+                                      bounds[t].modules > job.maxModules
+                                  ? 1
+                                  : 0;
+    }
     runAll([&](unsigned t) {
         LString& buf = t == 0 ? out : chunkBuffers[t - 1];
         sizeBuffer(buf, capM[t], capP[t]);
@@ -634,7 +659,7 @@ PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffer
         p += wroteP[t];
     }
     if (overLimit(m, p)) {
-        result.errors.push_back(limitError(job, m, p));
+        result.errors.push_back(limitError(job, m, p, m <= job.maxModules));
         return result;
     }
     std::vector<size_t> atM(threads, 0), atP(threads, 0);

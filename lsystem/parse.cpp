@@ -109,10 +109,17 @@ private:
             bool arrow = false;
             bool mayJoin = statementMayJoin(b);
             size_t i = b;
+            bool joined = false;
             for (; i < t.size(); ++i) {
                 char c = t[i];
                 if (c == '\n') {
-                    if (depth > 0 && !arrow && mayJoin) continue;
+                    if (depth > 0 && !arrow && mayJoin) {
+                        joined = true;
+                        continue;
+                    }
+                    // `A : {...\n ...}\n --> B`: vlab models put the arrow on the line
+                    // after a block that spans lines.
+                    if (joined && !arrow && depth <= 0 && nextLineStartsWithArrow(i + 1)) continue;
                     break;
                 }
                 if (arrow) continue;
@@ -123,6 +130,12 @@ private:
             addStmt(b, i);
             pos = i + 1;
         }
+    }
+
+    bool nextLineStartsWithArrow(size_t b) const {
+        const std::string& t = src_.text;
+        while (b < t.size() && (t[b] == ' ' || t[b] == '\t')) ++b;
+        return b + 1 < t.size() && t[b] == '-' && (t[b + 1] == '>' || t[b + 1] == '-');
     }
 
     bool statementMayJoin(size_t b) {
