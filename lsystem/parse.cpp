@@ -97,9 +97,13 @@ private:
 
     // ---- statement splitting -------------------------------------------------------------
 
-    // A statement is one logical line, except that a `{` left open before any `-->` (a block
-    // of statements in a production, a Start: block, a define: block) continues on the next
-    // lines until it closes.
+    // A statement is one logical line, except that
+    // - a `{` left open before any `-->` (a block of statements in a production, a Start:
+    //   block, a define: block) continues on the next lines until it closes;
+    // - a production continues on the indented lines that follow it, as vlab models write
+    //   long successors: while it has no arrow yet, any indented line continues it; once it
+    //   has one, an indented line continues it unless that line has an arrow of its own.
+    //   A blank line (comments count as blank) ends it.
     void splitStatements() {
         const std::string& t = src_.text;
         size_t pos = 0;
@@ -107,19 +111,15 @@ private:
             size_t b = pos;
             int depth = 0;
             bool arrow = false;
+            // The axiom, like a production, may continue on indented lines.
+            bool keyword = isKeywordStatement(b) && !isAxiomStatement(b);
             bool mayJoin = statementMayJoin(b);
             size_t i = b;
-            bool joined = false;
             for (; i < t.size(); ++i) {
                 char c = t[i];
                 if (c == '\n') {
-                    if (depth > 0 && !arrow && mayJoin) {
-                        joined = true;
-                        continue;
-                    }
-                    // `A : {...\n ...}\n --> B`: vlab models put the arrow on the line
-                    // after a block that spans lines.
-                    if (joined && !arrow && depth <= 0 && nextLineStartsWithArrow(i + 1)) continue;
+                    if (depth > 0 && !arrow && mayJoin) continue;
+                    if (!keyword && depth <= 0 && continuesProduction(i + 1, arrow)) continue;
                     break;
                 }
                 if (arrow) continue;
@@ -132,10 +132,41 @@ private:
         }
     }
 
-    bool nextLineStartsWithArrow(size_t b) const {
+    bool isAxiomStatement(size_t b) const {
         const std::string& t = src_.text;
         while (b < t.size() && (t[b] == ' ' || t[b] == '\t')) ++b;
-        return b + 1 < t.size() && t[b] == '-' && (t[b + 1] == '>' || t[b + 1] == '-');
+        const Keyword* k = matchKeyword(b, nullptr);
+        return k != nullptr && k->id == Keyword::Axiom;
+    }
+
+    bool isKeywordStatement(size_t b) const {
+        const std::string& t = src_.text;
+        while (b < t.size() && (t[b] == ' ' || t[b] == '\t')) ++b;
+        return matchKeyword(b, nullptr) != nullptr;
+    }
+
+    // Whether the line starting at `b` continues the production before it.
+    bool continuesProduction(size_t b, bool hasArrow) const {
+        const std::string& t = src_.text;
+        if (b >= t.size()) return false;
+        size_t e = t.find('\n', b);
+        if (e == std::string::npos) e = t.size();
+        size_t f = b;
+        while (f < e && (t[f] == ' ' || t[f] == '\t' || t[f] == '\r')) ++f;
+        if (f == e) return false;  // blank
+        bool lineArrow = false;
+        for (size_t k = f; k + 1 < e; ++k)
+            if (t[k] == '-' && t[k + 1] == '>') lineArrow = true;
+        bool startsWithArrow = t[f] == '-' && f + 1 < e && (t[f + 1] == '>' || t[f + 1] == '-') &&
+                               lineArrow;
+        if (!hasArrow && startsWithArrow) return true;
+        if (f == b) return false;  // not indented
+        if (isKeywordStatement(f)) return false;
+        // `words:` starts a statement (perhaps a misspelt one), never a continuation.
+        size_t w = f;
+        while (w < e && (std::isalpha(static_cast<unsigned char>(t[w])) || t[w] == ' ')) ++w;
+        if (w > f + 1 && w < e && t[w] == ':') return false;
+        return !hasArrow || !lineArrow;
     }
 
     bool statementMayJoin(size_t b) {
@@ -229,7 +260,8 @@ private:
 
     // Length of the module symbol at `i` (0 when there is none): a declared multi-character
     // name (longest first), `@` with a predefined name, `?P ?H ?L ?U ?E`, `~` with a surface
-    // id, or one printable character other than whitespace and ( ) , : < > *.
+    // id, or one printable character other than whitespace and ( ) : < > *. A comma outside
+    // parentheses is cpfg's color-decrement module.
     size_t symbolLength(size_t i, size_t e) const {
         const std::string& t = src_.text;
         if (i >= e) return 0;
@@ -247,8 +279,16 @@ private:
         if (c == '~' && i + 1 < e && isIdentChar(t[i + 1])) return 2;
         if (static_cast<unsigned char>(c) <= ' ' || static_cast<unsigned char>(c) >= 127)
             return 0;
-        if (std::strchr("(),:<>*", c) != nullptr) return 0;
+        if (std::strchr("():<>*", c) != nullptr) return 0;
         return 1;
+    }
+
+    // cpfg allows spaces between a module and its parameters (`\ (90)`): returns the index of
+    // the '(' after spaces, or `i` when no '(' follows.
+    size_t skipToParen(size_t i, size_t e) const {
+        size_t j = i;
+        while (j < e && isSpace(src_.text[j])) ++j;
+        return (j < e && src_.text[j] == '(') ? j : i;
     }
 
     // Finds the ')' closing the '(' at `open`, or npos.
@@ -317,6 +357,7 @@ private:
             std::string name(view(i, i + len));
             size_t at = i;
             i += len;
+            i = skipToParen(i, e);
             std::vector<std::pair<size_t, size_t>> args;
             if (i < e && t[i] == '(') {
                 if (mode == ModMode::Symbols) {
@@ -405,6 +446,7 @@ private:
             std::string name(view(i, i + len));
             size_t at = i;
             i += len;
+            i = skipToParen(i, e);
             Pattern p;
             if (i < e && t[i] == '(') {
                 size_t close = matchParen(i, e);
