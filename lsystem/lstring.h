@@ -9,6 +9,13 @@
 
 namespace sylva::lsys {
 
+/// Allocates `bytes` for a flat array; large blocks are aligned to 2 MiB and marked for
+/// transparent huge pages, so that filling a fresh 200 MB string costs a few hundred page
+/// faults instead of fifty thousand.
+void* allocateFlat(size_t bytes);
+/// Frees a block from allocateFlat.
+void freeFlat(void* p, size_t bytes) noexcept;
+
 /// Allocator whose resize() leaves new elements uninitialised, so a step can size its output
 /// once and fill it without paying for a zeroing pass over memory it overwrites anyway.
 template <class T>
@@ -20,6 +27,8 @@ struct DefaultInitAllocator : std::allocator<T> {
     DefaultInitAllocator() = default;
     template <class U>
     DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    T* allocate(size_t n) { return static_cast<T*>(allocateFlat(n * sizeof(T))); }
+    void deallocate(T* p, size_t n) noexcept { freeFlat(p, n * sizeof(T)); }
     template <class U>
     void construct(U* p) noexcept {
         ::new (static_cast<void*>(p)) U;
