@@ -882,12 +882,11 @@ std::vector<Diagnostic> Derivation::step() {
     job.threads = threadCount(options_);
     job.stepNumber = stepNumber;
     next_.clear();
-    std::vector<LString> chunks;
-    PassResult r = rewritePass(job, next_, chunks);
+    PassResult r = rewritePass(job, next_, chunks_);
     if (!r.errors.empty()) return restore(std::move(r.errors));
     size_t working = current_.bytesReserved() + next_.bytesReserved();
     std::vector<Diagnostic> errs =
-        decompose(g, options_, seed_, stepNumber, globals_.data(), next_, scratch_, chunks);
+        decompose(g, options_, seed_, stepNumber, globals_.data(), next_, scratch_, chunks_);
     if (!errs.empty()) return restore(std::move(errs));
     if (g.hasCut) applyCut(next_);
     if (g.endEach.present()) {

@@ -78,7 +78,8 @@ private:
     int stepsTotal_ = 0;
     LString current_;
     LString next_;
-    LString scratch_;  // decomposition passes
+    LString scratch_;                // decomposition passes
+    std::vector<LString> chunks_;    // per-thread output of parallel steps, kept for reuse
     std::vector<double> globals_;
     std::vector<StepStats> stats_;
     size_t peakBytes_ = 0;

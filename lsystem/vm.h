@@ -58,8 +58,8 @@ inline double callBuiltin(Builtin f, const double* a, int argc, EvalEnv& env) {
         case Builtin::Tan: return std::tan(a[0] * kDegToRad);
         case Builtin::Asin: return std::asin(a[0]) / kDegToRad;
         case Builtin::Acos: return std::acos(a[0]) / kDegToRad;
-        case Builtin::Atan:
-            return (argc == 2 ? std::atan2(a[1], a[0]) : std::atan(a[0])) / kDegToRad;
+        // cpfg manual 5.1: atan(x,y) is the arctangent of y/x, in [-90, 90] degrees.
+        case Builtin::Atan: return std::atan(argc == 2 ? a[1] / a[0] : a[0]) / kDegToRad;
         case Builtin::Atan2: return std::atan2(a[0], a[1]) / kDegToRad;
         case Builtin::Exp: return std::exp(a[0]);
         case Builtin::Log: return std::log(a[0]);
