@@ -400,6 +400,23 @@ TEST(Abop, Fig1_24cCountsMatchClosedForm) {
     EXPECT_EQ(s.size(), 4096u + 12 * q);
 }
 
+TEST(Abop, Fig1_24cCountsAtLargeNMatchClosedFormAtAnyThreadCount) {
+    // n=6: 8^6 = 262144 F's and 12 (8^6 - 1)/7 = 449388 other modules, enough for the
+    // derivation to be split across threads; the closed form holds whatever the split.
+    SYLVA_LOAD_EXAMPLE(g, "fig1_24c.lsys");
+    const uint64_t q = (ipow(8, 6) - 1) / 7;
+    for (unsigned threads : {1u, 2u, 5u}) {
+        SCOPED_TRACE(threads);
+        DeriveOptions options = withSteps(6);
+        options.threads = threads;
+        SYLVA_DERIVE(s, g, options);
+        expectCounts(s, g,
+                     {{"F", ipow(8, 6)}, {"[", 2 * q}, {"]", 2 * q}, {"+", 4 * q}, {"-", 4 * q}});
+        EXPECT_TRUE(toText(s, g) == refRewrite("F", {{'F', "FF-[-F+F+F]+[+F-F-F]"}}, 6))
+            << "the string differs from naive substitution";
+    }
+}
+
 TEST(Abop, Fig1_24dStringsMatchReference) {
     checkFig1_24Strings("fig1_24d.lsys", 7, 20, "X", {{'X', "F[+X]F[-X]+X"}, {'F', "FF"}},
                         "F[+X]F[-X]+X");
@@ -585,6 +602,24 @@ TEST(Abop, Fig1_27SameSeedGivesSameString) {
     one.seed = 1;
     SYLVA_DERIVE(bySeed1, g, one);
     EXPECT_EQ(toText(byFile, g), toText(bySeed1, g));
+}
+
+TEST(Abop, Fig1_27SameStringAtAnyThreadCount) {
+    // Design: random streams are keyed by (seed, step, index), so the thread count cannot
+    // change the result. n=9 gives a string of several hundred thousand modules, large enough
+    // for the work to be split.
+    SYLVA_LOAD_EXAMPLE(g, "fig1_27.lsys");
+    DeriveOptions options = withSteps(9);
+    options.provenance = true;
+    options.threads = 1;
+    SYLVA_DERIVE(one, g, options);
+    EXPECT_GT(one.size(), 100000u);
+    for (unsigned threads : {2u, 3u, 8u}) {
+        options.threads = threads;
+        SYLVA_DERIVE(many, g, options);
+        EXPECT_TRUE(sameModules(one, many)) << threads << " threads";
+        EXPECT_TRUE(one.origin == many.origin) << threads << " threads";
+    }
 }
 
 TEST(Abop, Fig1_27DifferentSeedsGiveDifferentStrings) {
