@@ -112,14 +112,17 @@ private:
             int depth = 0;
             bool arrow = false;
             // The axiom, like a production, may continue on indented lines.
-            bool keyword = isKeywordStatement(b) && !isAxiomStatement(b);
+            bool axiom = isAxiomStatement(b);
+            bool keyword = isKeywordStatement(b) && !axiom;
             bool mayJoin = statementMayJoin(b);
             size_t i = b;
             for (; i < t.size(); ++i) {
                 char c = t[i];
                 if (c == '\n') {
                     if (depth > 0 && !arrow && mayJoin) continue;
-                    if (!keyword && depth <= 0 && continuesProduction(i + 1, arrow)) continue;
+                    // An axiom has no arrow: it continues like a production past its arrow.
+                    if (!keyword && depth <= 0 && continuesProduction(i + 1, arrow || axiom))
+                        continue;
                     break;
                 }
                 if (arrow) continue;

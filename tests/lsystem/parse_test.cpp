@@ -251,5 +251,33 @@ TEST(Parse, IncludeIsRelativeToTheIncludingFile) {
     std::filesystem::remove_all(dir);
 }
 
+TEST(Parse, ProductionsContinueOnIndentedLines) {
+    // vlab models write long successors over several indented lines; a blank line ends them.
+    EXPECT_EQ(expand("axiom: A(1)\n"
+                     "A(t) : t > 0 -->\n"
+                     "\tI(t) [ J(t) ]\n"
+                     "\t[B(1,t)] A(t-1)\n"
+                     "\n"
+                     "B(d,t) --> C\n",
+                     1),
+              "I(1)[J(1)][B(1,1)]A(0)");
+    // An indented production with an arrow of its own is a new production.
+    EXPECT_EQ(expand("axiom: AB\n    A --> X\n    B --> Y\n", 1), "XY");
+    // Before its arrow, any indented line continues the production (the condition here).
+    EXPECT_EQ(expand("axiom: A(2,5)\n"
+                     "A(x,m) : {r = x/m;}\n"
+                     "\t\tx < m -->\n"
+                     "\tF(r)A(x+1,m)\n",
+                     1),
+              "F(0.4)A(3,5)");
+    // The axiom too.
+    EXPECT_EQ(expand("axiom: F\n\t+F\nF --> G\n", 0), "F+F");
+}
+
+TEST(Parse, SpacesBeforeParametersAndCommaModule) {
+    Grammar g = parseOk("axiom: \\ (90) F ,(2);,\n");
+    EXPECT_EQ(toText(g.axiom, g), "\\(90)F,(2);,");
+}
+
 }  // namespace
 }  // namespace sylva::lsys
