@@ -199,6 +199,7 @@ private:
         size_t n = t.size();
         size_t np = t.params.size();
         if (!reserve(n, np)) return;
+        if (n == 0) return;  // an empty successor (`*`) writes nothing
         std::memcpy(symOut_ + o_, t.sym.data(), n * sizeof(uint32_t));
         auto base = static_cast<uint32_t>(t_.paramBase + po_);
         const uint32_t* tps = t.paramStart.data();
@@ -671,6 +672,7 @@ PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffer
     auto place = [&](unsigned t) {
         const LString& c = chunkBuffers[t - 1];
         size_t bm = atM[t], bp = atP[t];
+        if (c.empty()) return;
         std::memcpy(out.sym.data() + bm, c.sym.data(), c.size() * sizeof(uint32_t));
         auto base = static_cast<uint32_t>(bp);
         for (size_t k = 0; k < c.size(); ++k) out.paramStart[bm + k] = base + c.paramStart[k];
