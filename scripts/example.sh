@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Quick start: installs what is missing, builds Sylva in build/ and expands one example grammar.
+# Quick start: installs what is missing, builds Sylva and expands one example grammar.
+#   scripts/example.sh [build-dir]      default: build/ in the repository root
 set -euo pipefail
 
 EXAMPLE=examples/abop/fig1_24a.lsys  # relative to the repository root
@@ -7,13 +8,14 @@ STEPS=5
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(dirname "$here")
+build_dir=$(realpath -m "${1:-"$root/build"}")
 cd "$root"
 
-"$here/build.sh" "$root/build"
+"$here/build.sh" "$build_dir"
 
 if [[ ! -f "$EXAMPLE" ]]; then
     echo "example: $EXAMPLE not found" >&2
     exit 1
 fi
 echo "example: sylva expand $EXAMPLE -n $STEPS --stats"
-exec "$root/build/studio/sylva" expand "$EXAMPLE" -n "$STEPS" --stats
+exec "$build_dir/studio/sylva" expand "$EXAMPLE" -n "$STEPS" --stats
