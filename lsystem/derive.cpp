@@ -358,6 +358,7 @@ private:
         uint32_t b = rules.bySymStart[s], e = rules.bySymStart[s + 1];
         int64_t chosen = -1;
         candidates_.clear();
+        candidateFrames_.clear();
         double total = 0;
         for (uint32_t k = b; k < e; ++k) {
             uint32_t pi = rules.bySym[k];
@@ -371,7 +372,9 @@ private:
                 if (candidates_.empty()) chosen = pi;
                 break;
             }
+            // Keep the candidate's bound frame: its statements ran once and must not run again.
             candidates_.push_back(pi);
+            candidateFrames_.insert(candidateFrames_.end(), frame, frame + p.frameSize);
             total += p.probability;
         }
         if (!candidates_.empty()) {
@@ -379,15 +382,24 @@ private:
             RandomStream r;
             r.key = RandomStream::makeKey(job_.seed ^ kChoiceSalt, job_.step, job_.phase, i);
             double u = r.uniform() * total;
-            chosen = candidates_.back();
-            for (uint32_t pi : candidates_) {
-                u -= rules.productions[pi].probability;
+            size_t pick = candidates_.size() - 1;
+            for (size_t c = 0; c < candidates_.size(); ++c) {
+                u -= rules.productions[candidates_[c]].probability;
                 if (u < 0) {
-                    chosen = pi;
+                    pick = c;
                     break;
                 }
             }
-            test(static_cast<uint32_t>(chosen), i, frame);  // rebind its frame
+            size_t offset = 0;
+            for (size_t c = 0; c < pick; ++c)
+                offset += rules.productions[candidates_[c]].frameSize;
+            chosen = candidates_[pick];
+            const Production& p = rules.productions[candidates_[pick]];
+            std::copy_n(candidateFrames_.data() + offset, p.frameSize, frame);
+            // The chosen production's random stream continues where its statements left it.
+            env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^
+                           mix64(static_cast<uint64_t>(chosen) + 1);
+            env_.rng.counter = 1u << 20;
         }
         if (chosen < 0) {
             copy(i);
@@ -417,6 +429,7 @@ private:
     uint64_t applied_ = 0;
     ChunkError error_;
     std::vector<uint32_t> candidates_;
+    std::vector<double> candidateFrames_;
 };
 
 struct Bounds {
@@ -468,9 +481,10 @@ Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params,
             job.stepNumber, modules, job.maxModules);
     } else {
         d.message = fmt::format(
-            "step {}: the string would need at least {} MiB, more than the memory limit of "
-            "{} MiB",
-            job.stepNumber, bytes >> 20, job.maxBytes >> 20);
+            "step {}: the string would need at least {:.1f} MiB, more than the memory limit of "
+            "{:.1f} MiB",
+            job.stepNumber, static_cast<double>(bytes) / (1 << 20),
+            static_cast<double>(job.maxBytes) / (1 << 20));
     }
     return d;
 }
@@ -928,7 +942,8 @@ std::vector<Diagnostic> Derivation::finish() {
     return {};
 }
 
-Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const DeriveOptions& options) {
+Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const DeriveOptions& options,
+                                  const std::vector<double>* globalValues) {
     Result<LString> r;
     if (g.homomorphism.empty()) {
         r.value = s;
@@ -938,7 +953,11 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
     std::vector<uint32_t> match;
     if (plan.needsBrackets) bracketTable(s, match);
     uint64_t seed = g.homomorphism.seed.value_or(options.seed.value_or(g.seed.value_or(0)));
-    std::vector<double> globals(g.globals.size(), 0.0);
+    // The homomorphism reads the derivation's globals; what it assigns stays in this copy,
+    // since interpreting a string must not change the derivation.
+    std::vector<double> globals = globalValues != nullptr && globalValues->size() == g.globals.size()
+                                      ? *globalValues
+                                      : std::vector<double>(g.globals.size(), 0.0);
     LString cur, next;
     std::vector<LString> chunks;
     const LString* in = &s;
@@ -981,7 +1000,7 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
 }
 
 Result<LString> Derivation::interpreted() const {
-    return applyHomomorphism(*grammar_, current_, options_);
+    return applyHomomorphism(*grammar_, current_, options_, &globals_);
 }
 
 Result<LString> derive(const Grammar& grammar, const DeriveOptions& options) {

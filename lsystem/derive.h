@@ -93,7 +93,9 @@ Result<std::vector<LString>> deriveAllSteps(const Grammar& grammar,
                                             const DeriveOptions& options = {});
 
 /// Applies the homomorphism to `s` (with the homomorphism's seed), for interpretation.
+/// `globals` are the derivation's global variables (all 0 when null).
 Result<LString> applyHomomorphism(const Grammar& grammar, const LString& s,
-                                  const DeriveOptions& options = {});
+                                  const DeriveOptions& options = {},
+                                  const std::vector<double>* globals = nullptr);
 
 }  // namespace sylva::lsys

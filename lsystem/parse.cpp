@@ -736,13 +736,15 @@ private:
         bool wordy = !head.empty() && std::all_of(head.begin(), head.end(), [](char c) {
             return std::isalpha(static_cast<unsigned char>(c)) || c == ' ' || c == '\t';
         });
+        // Suggestions ignore case (`AXIOM:` -> `axiom`), though keywords only allow it on
+        // the first letter.
         std::string lowered = head;
-        if (!lowered.empty())
-            lowered[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(lowered[0])));
+        for (char& c : lowered) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
         const Keyword* best = nullptr;
         size_t bestDist = 1000;
         for (const Keyword& k : kKeywords) {
             std::string kw = k.text;
+            for (char& c : kw) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
             size_t d = editDistance(lowered, kw);
             if (d < bestDist) {
                 bestDist = d;

@@ -32,7 +32,8 @@ void appendNumber(std::string& out, double v) {
     out.append(buf, r.ptr);
 }
 
-/// Whether `name` directly followed by `next` would read back as a different module.
+/// Whether `name` directly followed by the text `next` (the names of the modules after it)
+/// would read back as a different, longer module.
 bool wouldMerge(const std::string& name, const std::string& next, const Grammar& g) {
     if (next.empty()) return false;
     if (name == "?" && std::string_view("PHLUE").find(next[0]) != std::string_view::npos)
@@ -56,6 +57,8 @@ std::string formatNumber(double v) {
 
 void appendText(std::string& out, const LString& s, size_t begin, size_t end, const Grammar& g) {
     // Which symbols can merge with a following one: only those need the check.
+    size_t longest = 3;  // @-names and ?X / ~X
+    for (const std::string& d : g.declaredModules) longest = std::max(longest, d.size());
     std::vector<uint8_t> mayMerge(g.symbols.size(), 0);
     for (size_t i = 0; i < g.symbols.size(); ++i) {
         const std::string& n = g.symbols[i];
@@ -78,7 +81,14 @@ void appendText(std::string& out, const LString& s, size_t begin, size_t end, co
             }
             out.push_back(')');
         } else if (id < mayMerge.size() && mayMerge[id] && i + 1 < end) {
-            if (wouldMerge(name, g.symbols[s.sym[i + 1]], g)) out.push_back(' ');
+            // Look as far ahead as the longest name could reach: with only `Abc` declared,
+            // A b c must not be written "Abc".
+            std::string ahead;
+            for (size_t j = i + 1; j < end && ahead.size() < longest; ++j) {
+                ahead += g.symbols[s.sym[j]];
+                if (s.paramStart[j] != s.paramStart[j + 1]) break;  // '(' ends any name
+            }
+            if (wouldMerge(name, ahead, g)) out.push_back(' ');
         }
     }
 }

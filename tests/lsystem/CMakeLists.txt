@@ -5,6 +5,7 @@ add_executable(lsystem_tests
     abop_test.cpp
     derive_test.cpp
     text_test.cpp
+    regression_test.cpp
 )
 target_link_libraries(lsystem_tests PRIVATE sylva_lsystem GTest::gtest_main)
 target_compile_definitions(lsystem_tests PRIVATE
