@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -209,6 +210,21 @@ TEST(DeriveContext, Consider) {
     EXPECT_EQ(derived("axiom: ABC\nA < C --> X\n", 1), "ABC");
 }
 
+TEST(DeriveContext, IgnoredSymbolsAndBranchesTogether) {
+    // A+[B]+C with ignore: +: left(C) skips +, the branch [B] and + to reach A; right(A)
+    // likewise reaches C.
+    std::string g =
+        "ignore: +\n"
+        "axiom: A+[B]+C\n"
+        "A < C --> X\n"
+        "A > C --> Y\n";
+    EXPECT_EQ(derived(g, 1), "Y+[B]+X");
+}
+
+TEST(DeriveContext, DecompositionMatchesContexts) {
+    EXPECT_EQ(derived("axiom: ABA\ndecomposition\nA > B --> X\n", 0), "XBA");
+}
+
 TEST(DeriveContext, ContextsBindParameters) {
     std::string g =
         "axiom: A(1)B(2)C(4)\n"
@@ -305,6 +321,44 @@ TEST(DeriveStochastic, SameSeedSameStringOtherSeedOtherString) {
     // The grammar's seed: statement is used when no override is given.
     std::string gs = "seed: 9\n" + g;
     EXPECT_EQ(derived(gs, 1), derived(g, 1, a));
+}
+
+TEST(DeriveStochastic, ChosenProductionsPreBlockRunsOnce) {
+    // cpfg manual 3.2: the before-statements run each time the predecessor matches, once per
+    // production tried. One module and one (stochastic) production: c goes from 0 to 1, and
+    // the successor sees c = 1. Running the chosen production's block again to rebind its
+    // frame would count twice (B(2), c = 2).
+    Grammar g = parseOk(
+        "Start: { c=0; }\n"
+        "axiom: A\n"
+        "A : { c=c+1; } * --> B(c) : 1\n");
+    Result<Derivation> d = Derivation::begin(g, steps(1));
+    ASSERT_TRUE(d.ok());
+    ASSERT_TRUE(d.value->step().empty());
+    EXPECT_EQ(toText(d.value->string(), g), "B(1)");
+    ASSERT_EQ(g.globals.size(), 1u);
+    EXPECT_EQ(d.value->globals()[0], 1.0);
+}
+
+TEST(DeriveStochastic, PreBlocksOfEveryMatchingProductionRun) {
+    // Both productions match and each runs its before-statements once; whichever is chosen,
+    // c = 1 + 10 = 11 afterwards. Checked over many seeds so that both get chosen.
+    std::set<std::string> seen;
+    for (uint64_t seed = 1; seed <= 40; ++seed) {
+        Grammar g = parseOk(
+            "Start: { c=0; }\n"
+            "axiom: A\n"
+            "A : { c=c+1; } * --> B : 1\n"
+            "A : { c=c+10; } * --> C : 1\n");
+        DeriveOptions o = steps(1);
+        o.seed = seed;
+        Result<Derivation> d = Derivation::begin(g, o);
+        ASSERT_TRUE(d.ok());
+        ASSERT_TRUE(d.value->step().empty());
+        seen.insert(toText(d.value->string(), g));
+        EXPECT_EQ(d.value->globals()[0], 11.0) << "seed " << seed;
+    }
+    EXPECT_EQ(seen, (std::set<std::string>{"B", "C"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -438,6 +492,38 @@ TEST(DeriveHomomorphism, HasItsOwnSeed) {
     // The main seed: statement is not taken as the homomorphism's.
     std::string withMain = "seed: 3\n" + own;
     EXPECT_EQ(interpretedText(withMain, 0), interpretedText(own, 0, s1));
+}
+
+TEST(DeriveHomomorphism, ReadsGlobalVariables) {
+    // Names in homomorphism productions resolve to the global variables as in the L-system
+    // productions (issue section 2): after Start sets len=2 the interpreted string is F(2),
+    // and after two steps of EndEach: { i=i+1; } it is G(2).
+    Grammar g = parseOk(
+        "Start: { len=2; i=0; }\n"
+        "EndEach: { i=i+1; }\n"
+        "axiom: AB\n"
+        "homomorphism\n"
+        "A --> F(len)\n"
+        "B --> G(i)\n");
+    Result<Derivation> d = Derivation::begin(g, steps(2));
+    ASSERT_TRUE(d.ok());
+    Result<LString> h0 = d.value->interpreted();
+    ASSERT_TRUE(h0.ok());
+    EXPECT_EQ(toText(*h0.value, g), "F(2)G(0)");
+    ASSERT_TRUE(d.value->step().empty());
+    ASSERT_TRUE(d.value->step().empty());
+    Result<LString> h2 = d.value->interpreted();
+    ASSERT_TRUE(h2.ok());
+    EXPECT_EQ(toText(*h2.value, g), "F(2)G(2)");
+}
+
+TEST(DeriveHomomorphism, ContextsSkipIgnoredSymbols) {
+    std::string g =
+        "ignore: +\n"
+        "axiom: F+P(1,5)F+P(1,1)\n"
+        "homomorphism\n"
+        "F > P(x,y) : y>3 --> f\n";
+    EXPECT_EQ(interpretedText(g, 0), "f+P(1,5)F+P(1,1)");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -725,6 +811,25 @@ TEST(DeriveStepErrors, MaxBytes) {
     EXPECT_TRUE(sameModules(d.value->string(), before));
     EXPECT_EQ(d.value->string().size(), size_t{1} << d.value->stepsDone());
     EXPECT_LE(d.value->string().bytesUsed(), o.maxBytes);
+}
+
+TEST(DeriveStepErrors, FailedStepRestoresGlobals) {
+    // StartEach increments i before step 2, which then fails (B(1/0)): i is back to its value
+    // after step 1, and the string is the one step 1 made.
+    Grammar g = parseOk(
+        "Start: { i=0; }\n"
+        "StartEach: { i=i+1; }\n"
+        "axiom: A(1)\n"
+        "A(x) --> A(x-1)B(1/x)\n");
+    Result<Derivation> d = Derivation::begin(g, steps(3));
+    ASSERT_TRUE(d.ok());
+    ASSERT_TRUE(d.value->step().empty());
+    EXPECT_EQ(d.value->globals()[0], 1.0);
+    std::vector<Diagnostic> e = d.value->step();
+    ASSERT_EQ(e.size(), 1u);
+    EXPECT_NE(e[0].message.find("step 2"), std::string::npos) << e[0].message;
+    EXPECT_EQ(d.value->globals()[0], 1.0);
+    EXPECT_EQ(toText(d.value->string(), g), "A(0)B(1)");
 }
 
 // ---------------------------------------------------------------------------------------------

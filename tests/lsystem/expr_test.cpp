@@ -455,6 +455,11 @@ TEST(ExprBlocks, LocalsAreFreshForEveryModule) {
     EXPECT_EQ(m, want);
 }
 
+TEST(ExprBlocks, AssigningAFormalParameter) {
+    std::vector<Mod> m = run("axiom: A(1)\nA(y) : { y=y+1; } * --> B(y)\n", 1);
+    EXPECT_EQ(m, (std::vector<Mod>{{"B", {2}}}));
+}
+
 TEST(ExprBlocks, PostBlockRunsOnlyWhenTheConditionHolds) {
     std::vector<Mod> m =
         run("axiom: A(20)A(3)\nA(y) : * { if (y>10) { y=10; } } --> B(y)\n", 1);
