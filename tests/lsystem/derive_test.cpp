@@ -675,6 +675,42 @@ TEST(DeriveDeterminism, ParametricContextSensitiveAcrossThreadCounts) {
     expectSameForAllThreadCounts(g, 3, 5, 80000 + 16000 * 5, true);
 }
 
+TEST(DeriveDeterminism, DecompositionAndHomomorphismAcrossThreadCounts) {
+    // Decomposition with a context and random parameters on a string above the parallel
+    // threshold, then a two-pass homomorphism with contexts: same bytes, origins included,
+    // for every thread count.
+    Grammar g = parseOk(
+        "axiom: F(1)\n"
+        "F(x) --> F(x)[+F(ran(1))]F(x)[-F(x)]G(x)\n"
+        "decomposition\n"
+        "maximum depth: 2\n"
+        "G(x) --> F(x+ran(1))H\n"
+        "F(x) < H --> K(x)\n"
+        "homomorphism\n"
+        "maximum depth: 2\n"
+        "K(x) --> L(x*2)M\n"
+        "L(x) > F(y) --> N(x+y)\n");
+    std::vector<LString> derivedStrings, interpretedStrings;
+    for (unsigned threads : {1u, 2u, 8u}) {
+        DeriveOptions o = steps(8);
+        o.seed = 77;
+        o.threads = threads;
+        o.provenance = true;
+        Result<Derivation> d = Derivation::begin(g, o);
+        ASSERT_TRUE(d.ok());
+        while (d.value->stepsDone() < d.value->stepsTotal()) ASSERT_TRUE(d.value->step().empty());
+        Result<LString> h = d.value->interpreted();
+        ASSERT_TRUE(h.ok()) << diagnosticsText(h.diagnostics);
+        derivedStrings.push_back(d.value->string());
+        interpretedStrings.push_back(std::move(*h.value));
+    }
+    ASSERT_GT(derivedStrings[0].size(), 200000u);
+    for (size_t k = 1; k < derivedStrings.size(); ++k) {
+        EXPECT_TRUE(sameBytes(derivedStrings[0], derivedStrings[k])) << "threads run " << k;
+        EXPECT_TRUE(sameBytes(interpretedStrings[0], interpretedStrings[k])) << "threads run " << k;
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Errors during derivation
 // ---------------------------------------------------------------------------------------------

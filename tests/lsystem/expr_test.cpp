@@ -184,6 +184,19 @@ TEST(ExprPrecedence, LogicalOperators) {
     EXPECT_EQ(succValue("x<2&&x>0", 3), 0.0);
 }
 
+TEST(ExprPrecedence, CSemanticsForChainsAndUnaryOperators) {
+    // Comparisons chain as in C: (3>2)>1 is 1>1, false; (1<2)<3 is true.
+    EXPECT_EQ(succValue("x>2>1", 3), 0.0);
+    EXPECT_EQ(succValue("1<x<3", 2), 1.0);
+    EXPECT_EQ(succValue("!x==0", 0), 0.0);  // (!0)==0
+    EXPECT_EQ(succValue("+x", 2), 2.0);
+    EXPECT_EQ(succValue("--x", 2), 2.0);
+    EXPECT_EQ(succValue("2^-x^2", 1), 0.5);  // 2^(-(1^2))
+    EXPECT_EQ(succValue("-x^-2", 2), -0.25);
+    EXPECT_EQ(succValue("x*-3", 2), -6.0);
+    EXPECT_EQ(succValue("x- -3", 2), 5.0);
+}
+
 TEST(ExprPrecedence, Ternary) {
     EXPECT_EQ(axiomValue("2>1 ? 10 : 20"), 10.0);
     EXPECT_EQ(succValue("x>1 ? 10 : 20", 2), 10.0);

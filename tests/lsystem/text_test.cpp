@@ -221,6 +221,22 @@ TEST(TextNames, LongerDeclaredNames) {
     EXPECT_EQ(axiomText("module: Ab Abc\naxiom: Ab c Abc A b\n"), "Ab cAbcA b");
 }
 
+TEST(TextNames, MisreadSpanningThreeModules) {
+    // With only Abc declared, the modules A, b, c written as "Abc" read back as the single
+    // module Abc: a space is needed although neither "Ab" nor "bc" is a name. The check must
+    // look past the next module.
+    for (const char* grammar : {"module: Abc\naxiom: A b c\n", "module: Ab Abcd\naxiom: Ab c d\n"}) {
+        Parsed p;
+        ASSERT_TRUE(deriveText(grammar, 0, p));
+        std::string text = toText(p.string, p.grammar);
+        std::string decl(grammar, std::string(grammar).find("axiom:"));
+        Parsed back;
+        ASSERT_TRUE(deriveText(decl + "axiom: " + text + "\n", 0, back));
+        EXPECT_EQ(named(back.string, back.grammar), named(p.string, p.grammar))
+            << "written as '" << text << "'";
+    }
+}
+
 TEST(TextNames, PredefinedAtModules) {
     // @Di and @Dd exist, so @D followed by i or d needs a space; @D followed by F does not.
     EXPECT_EQ(axiomText("axiom: @D i\n"), "@D i");
