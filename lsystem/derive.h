@@ -14,7 +14,8 @@
 namespace sylva::lsys {
 
 /// Called after each step (after decomposition and cut) when the grammar has query modules,
-/// so that the turtle can fill `?P ?H ?L ?U` parameters in place. `step` counts from 1.
+/// so that the turtle can fill `?P ?H ?L ?U` parameters in place. `step` is 0 for the axiom
+/// (called by Derivation::begin), then 1, 2, ... after each step.
 using QueryHook = std::function<void(LString& string, int step)>;
 
 /// How to run a derivation.
