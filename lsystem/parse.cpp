@@ -10,6 +10,7 @@
 #include "lsystem/expr.h"
 #include "lsystem/source.h"
 #include "lsystem/symbols.h"
+#include "lsystem/vm.h"
 
 namespace sylva::lsys {
 
@@ -547,9 +548,9 @@ private:
             case Keyword::Seed:
                 if (constant(v, ve, value, "the seed")) {
                     if (section_ == Section::Homomorphism)
-                        g_.homomorphism.seed = static_cast<uint64_t>(static_cast<int64_t>(value));
+                        g_.homomorphism.seed = seedFromNumber(value);
                     else
-                        g_.seed = static_cast<uint64_t>(static_cast<int64_t>(value));
+                        g_.seed = seedFromNumber(value);
                 }
                 break;
             case Keyword::DerivationLength:

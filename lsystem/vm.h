@@ -38,6 +38,18 @@ struct RandomStream {
     }
 };
 
+/// A seed from a grammar's number: whole values keep their meaning (`seed: 42`), anything a
+/// 64-bit integer cannot hold (huge, infinite, NaN) is mixed from its bits instead of being
+/// cast, which would be undefined behaviour.
+inline uint64_t seedFromNumber(double v) {
+    if (std::isfinite(v) && v >= -9.2e18 && v <= 9.2e18)
+        return static_cast<uint64_t>(static_cast<int64_t>(v));
+    uint64_t bits = 0;
+    static_assert(sizeof bits == sizeof v);
+    __builtin_memcpy(&bits, &v, sizeof bits);
+    return mix64(bits);
+}
+
 /// What code may touch while it runs.
 struct EvalEnv {
     const double* consts = nullptr;
@@ -74,7 +86,7 @@ inline double callBuiltin(Builtin f, const double* a, int argc, EvalEnv& env) {
         case Builtin::Ran: return env.rng.uniform() * a[0];
         case Builtin::Nran: return env.rng.normal(a[0], a[1]);
         case Builtin::Srand: {
-            auto s = static_cast<uint64_t>(static_cast<int64_t>(a[0]));
+            uint64_t s = seedFromNumber(a[0]);
             if (env.seed != nullptr) *env.seed = s;
             env.rng.key = mix64(s);
             env.rng.counter = 0;
