@@ -128,10 +128,19 @@ struct Target {
     uint64_t paramBase = 0;
 };
 
+/// How a chunk is rewritten.
+enum class Mode {
+    Direct,  ///< choose productions and write the output in one pass
+    Count,   ///< choose productions, record the choices and count the output; write nothing
+    Fill,    ///< write the output using the recorded choices (the second pass after Count)
+};
+
 /// Rewrites modules [b, e) of job.in into a Target.
 class ChunkRewriter {
 public:
-    ChunkRewriter(const Job& job, const Target& target) : job_(job), t_(target) {
+    ChunkRewriter(const Job& job, const Target& target, Mode mode = Mode::Direct,
+                  uint32_t* choices = nullptr)
+        : job_(job), t_(target), mode_(mode), choices_(choices) {
         env_.consts = job.g->program.consts.data();
         env_.globals = job.globals;
         code_ = job.g->program.code.data();
@@ -183,6 +192,11 @@ private:
     void copy(size_t i) {
         const LString& in = *job_.in;
         uint32_t pb = in.paramStart[i], pe = in.paramStart[i + 1];
+        if (mode_ == Mode::Count) {
+            o_ += 1;
+            po_ += pe - pb;
+            return;
+        }
         if (!reserve(1, pe - pb)) return;
         symOut_[o_] = in.sym[i];
         psOut_[o_] = static_cast<uint32_t>(t_.paramBase + po_);
@@ -198,6 +212,11 @@ private:
         const LString& t = p.successor;
         size_t n = t.size();
         size_t np = t.params.size();
+        if (mode_ == Mode::Count) {
+            o_ += n;
+            po_ += np;
+            return;
+        }
         if (!reserve(n, np)) return;
         if (n == 0) return;  // an empty successor (`*`) writes nothing
         std::memcpy(symOut_ + o_, t.sym.data(), n * sizeof(uint32_t));
@@ -251,8 +270,7 @@ private:
         const std::vector<uint32_t>& match = *job_.match;
         const std::vector<uint8_t>& skip = job_.g->contextSkip;
         size_t pos = ci;
-        uint32_t off = 0;
-        for (const Pattern& q : p.left) off += q.arity;
+        uint32_t off = p.leftArity;
         for (size_t k = p.left.size(); k-- > 0;) {
             const Pattern& q = p.left[k];
             off -= q.arity;
@@ -318,16 +336,14 @@ private:
     bool test(uint32_t pi, size_t i, double* frame) {
         const Production& p = job_.rules->productions[pi];
         const LString& in = *job_.in;
-        uint32_t leftArity = 0;
-        for (const Pattern& q : p.left) leftArity += q.arity;
         const double* src = in.params.data() + in.paramStart[i];
-        for (uint32_t a = 0; a < p.pred.arity; ++a) frame[leftArity + a] = src[a];
+        for (uint32_t a = 0; a < p.pred.arity; ++a) frame[p.leftArity + a] = src[a];
         size_t ci = job_.ctxIndex ? job_.ctxIndex[i] : i;
         if (!p.left.empty() && !matchLeft(p, ci, frame)) return false;
-        if (!p.right.empty() && !matchRight(p, ci, frame, leftArity + p.pred.arity)) return false;
-        uint32_t formals = leftArity + p.pred.arity;
-        for (const Pattern& q : p.right) formals += q.arity;
-        for (uint32_t k = formals; k < p.frameSize; ++k) frame[k] = 0.0;
+        if (!p.right.empty() && !matchRight(p, ci, frame, p.leftArity + p.pred.arity))
+            return false;
+        if (!p.pre.present() && !p.cond.present()) return true;
+        for (uint32_t k = p.formals; k < p.frameSize; ++k) frame[k] = 0.0;
         env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^ mix64(pi + 1);
         env_.rng.counter = 0;
         env_.loopBudget = kLoopBudget;
@@ -355,6 +371,24 @@ private:
         uint32_t s = in.sym[i];
         uint32_t pc = in.paramCount(i);
         double frame[256];
+        if (mode_ == Mode::Fill) {
+            // Second pass: the choice is known; binding the production again gives the same
+            // frame, since in a parallel step code reads globals but never writes them.
+            uint32_t pi = choices_[i];
+            if (pi == kNoMatch) {
+                copy(i);
+                return;
+            }
+            const Production& p = rules.productions[pi];
+            if (p.exprs.empty() && !p.post.present()) {
+                emit(p, i);  // a constant successor needs no bound parameters
+                ++applied_;
+                return;
+            }
+            test(pi, i, frame);
+            if (!error_.failed) apply(pi, i, frame);
+            return;
+        }
         uint32_t b = rules.bySymStart[s], e = rules.bySymStart[s + 1];
         int64_t chosen = -1;
         candidates_.clear();
@@ -396,16 +430,30 @@ private:
             chosen = candidates_[pick];
             const Production& p = rules.productions[candidates_[pick]];
             std::copy_n(candidateFrames_.data() + offset, p.frameSize, frame);
-            // The chosen production's random stream continues where its statements left it.
-            env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^
-                           mix64(static_cast<uint64_t>(chosen) + 1);
-            env_.rng.counter = 1u << 20;
         }
+        if (mode_ == Mode::Count) choices_[i] = chosen < 0 ? kNoMatch : static_cast<uint32_t>(chosen);
         if (chosen < 0) {
             copy(i);
             return;
         }
-        const Production& p = rules.productions[static_cast<size_t>(chosen)];
+        apply(static_cast<uint32_t>(chosen), i, frame);
+    }
+
+    // Runs the chosen production's post-statements and writes its successor. They draw
+    // random numbers from a stream of their own, so that one pass or two give the same ones.
+    void apply(uint32_t pi, size_t i, double* frame) {
+        const Production& p = job_.rules->productions[pi];
+        ++applied_;
+        if (mode_ == Mode::Count) {
+            emit(p, i, frame);  // counts only
+            return;
+        }
+        if (!p.pre.present() && !p.cond.present())  // test() left the locals unset
+            for (uint32_t k = p.formals; k < p.frameSize; ++k) frame[k] = 0.0;
+        env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^
+                       mix64(static_cast<uint64_t>(pi) + 1);
+        env_.rng.counter = 1u << 20;
+        env_.loopBudget = kLoopBudget;
         if (p.post.present()) {
             execute(code_, p.post, frame, env_);
             if (env_.loopLimitHit) {
@@ -414,11 +462,12 @@ private:
             }
         }
         emit(p, i, frame);
-        ++applied_;
     }
 
     const Job& job_;
     Target t_;
+    Mode mode_;
+    uint32_t* choices_;
     EvalEnv env_;
     const Instr* code_ = nullptr;
     uint32_t* symOut_ = nullptr;
@@ -512,196 +561,153 @@ struct PassResult {
     std::vector<Diagnostic> errors;
 };
 
-PassResult rewritePass(Job& job, LString& out, std::vector<LString>& chunkBuffers) {
+PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
     PassResult result;
     const LString& in = *job.in;
     size_t n = in.size();
     unsigned threads = job.threads;
     if (n < kParallelThreshold || job.plan->sequential) threads = 1;
     threads = std::max(1u, std::min<unsigned>(threads, 64));
+    bool exact = job.plan->allSimple;
 
     std::vector<size_t> cut(threads + 1);
     for (unsigned t = 0; t <= threads; ++t) cut[t] = n * t / threads;
-
-    // Pass 1: bounds per chunk (exact for count-then-fill plans).
-    std::vector<Bounds> bounds(threads);
-    auto runBounds = [&](unsigned t) { bounds[t] = bound(job, cut[t], cut[t + 1]); };
-    if (threads == 1) {
-        runBounds(0);
-    } else {
-        std::vector<std::thread> pool;
-        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(runBounds, t);
-        runBounds(0);
-        for (auto& th : pool) th.join();
-    }
-    Bounds total;
-    for (const Bounds& b : bounds) {
-        total.modules += b.modules;
-        total.params += b.params;
-    }
-    bool exact = job.plan->allSimple;
-    auto overLimit = [&](uint64_t m, uint64_t p) {
-        if (m > job.maxModules) return true;
-        if (job.maxBytes != 0 && bytesFor(m, p, job.provenance) + in.bytesReserved() > job.maxBytes)
-            return true;
-        return false;
-    };
-    if (exact && overLimit(total.modules, total.params)) {
-        result.errors.push_back(limitError(job, total.modules, total.params,
-                                           total.modules <= job.maxModules));
-        return result;
-    }
-    // Caps: the bound, but never more than the limits allow (a conditional grammar's bound can
-    // be far above what it writes; it is then checked module by module).
-    auto capFor = [&](const Bounds& b, uint64_t& cm, uint64_t& cp) {
-        cm = b.modules;
-        cp = b.params;
-        cm = std::min<uint64_t>(cm, job.maxModules);
-        if (job.maxBytes != 0) {
-            uint64_t avail = job.maxBytes > in.bytesReserved() ? job.maxBytes - in.bytesReserved() : 0;
-            uint64_t perModule = sizeof(uint32_t) * (job.provenance ? 3 : 2);
-            cm = std::min<uint64_t>(cm, avail / perModule);
-            cp = std::min<uint64_t>(cp, avail / sizeof(double));
-        }
-        cm = std::min<uint64_t>(cm, 0xfffffff0ull);
-        cp = std::min<uint64_t>(cp, 0xfffffff0ull);
-    };
-
-    std::vector<ChunkError> errors(threads);
-    std::vector<uint8_t> capModuleLimited(threads, 1);
-    std::vector<uint64_t> applied(threads, 0);
-    std::vector<size_t> wroteM(threads, 0), wroteP(threads, 0);
-    auto targetOf = [&](LString& buf, uint64_t cm, uint64_t cp, size_t atM, size_t atP,
-                        uint64_t paramBase) {
-        Target t;
-        t.sym = buf.sym.data() + atM;
-        t.paramStart = buf.paramStart.data() + atM;
-        t.params = buf.params.data() + atP;
-        t.origin = job.provenance ? buf.origin.data() + atM : nullptr;
-        t.capModules = cm;
-        t.capParams = cp;
-        t.paramBase = paramBase;
-        return t;
-    };
-    auto sizeBuffer = [&](LString& buf, uint64_t m, uint64_t p) {
-        buf.sym.resize(m);
-        buf.paramStart.resize(m + 1);
-        buf.params.resize(p);
-        if (job.provenance) buf.origin.resize(m);
-    };
-    auto runAll = [&](auto&& runChunk) {
+    auto runAll = [&](auto&& fn) {
         if (threads == 1) {
-            runChunk(0u);
+            fn(0u);
             return;
         }
         std::vector<std::thread> pool;
-        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(runChunk, t);
-        runChunk(0u);
+        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(fn, t);
+        fn(0u);
         for (auto& th : pool) th.join();
     };
-    auto collect = [&]() -> bool {
+    auto overLimit = [&](uint64_t m, uint64_t p) {
+        if (m > job.maxModules) return true;
+        return job.maxBytes != 0 &&
+               bytesFor(m, p, job.provenance) + in.bytesReserved() > job.maxBytes;
+    };
+    auto sizeBuffer = [&](uint64_t m, uint64_t p) {
+        out.sym.resize(m);
+        out.paramStart.resize(m + 1);
+        out.params.resize(p);
+        if (job.provenance) out.origin.resize(m);
+    };
+    auto targetAt = [&](size_t atM, size_t atP, uint64_t cm, uint64_t cp) {
+        Target t;
+        t.sym = out.sym.data() + atM;
+        t.paramStart = out.paramStart.data() + atM;
+        t.params = out.params.data() + atP;
+        t.origin = job.provenance ? out.origin.data() + atM : nullptr;
+        t.capModules = cm;
+        t.capParams = cp;
+        t.paramBase = atP;
+        return t;
+    };
+    std::vector<ChunkError> errors(threads);
+    std::vector<uint64_t> applied(threads, 0);
+    auto failed = [&](const Bounds& total, bool memoryCap) {
         for (unsigned t = 0; t < threads; ++t) {
             const ChunkError& e = errors[t];
             if (!e.failed) continue;
             if (e.limit) {
-                // Which cap was hit: the module limit, or the memory limit below it.
-                bool memory = job.maxBytes != 0 && capModuleLimited[t] == 0;
                 result.errors.push_back(limitError(
-                    job, memory ? total.modules : std::max<uint64_t>(total.modules, job.maxModules + 1),
-                    total.params, memory));
+                    job, memoryCap ? total.modules : std::max(total.modules, job.maxModules + 1),
+                    total.params, memoryCap));
             } else {
                 result.errors.push_back(productionError(*job.g, *e.prod, job.stepNumber,
                                                         e.message, rulesKind(*job.g, job.rules)));
             }
-            return false;
+            return true;
         }
         for (uint64_t a : applied) result.applied += a;
-        return true;
+        return false;
     };
 
-    if (exact) {
-        // Count-then-fill: every chunk writes in place at offsets known from the counts.
-        sizeBuffer(out, total.modules, total.params);
-        std::vector<size_t> atM(threads + 1, 0), atP(threads + 1, 0);
-        for (unsigned t = 0; t < threads; ++t) {
-            atM[t + 1] = atM[t] + bounds[t].modules;
-            atP[t + 1] = atP[t] + bounds[t].params;
+    if (threads == 1) {
+        // One pass straight into the output, sized by an upper bound (exact for template-only
+        // rule sets) and capped by the limits, which are then checked module by module.
+        Bounds b = bound(job, 0, n);
+        if (overLimit(b.modules, b.params) && exact) {
+            result.errors.push_back(
+                limitError(job, b.modules, b.params, b.modules <= job.maxModules));
+            return result;
         }
-        runAll([&](unsigned t) {
-            ChunkRewriter w(job, targetOf(out, bounds[t].modules, bounds[t].params, atM[t],
-                                          atP[t], atP[t]));
-            w.run(cut[t], cut[t + 1]);
-            errors[t] = w.error();
-            applied[t] = w.applied();
-        });
-        out.paramStart[total.modules] = static_cast<uint32_t>(total.params);
-        if (!collect()) return result;
+        uint64_t cm = std::min<uint64_t>(b.modules, job.maxModules);
+        uint64_t cp = b.params;
+        bool memoryCap = false;
+        if (job.maxBytes != 0) {
+            uint64_t have = in.bytesReserved();
+            uint64_t avail = job.maxBytes > have ? job.maxBytes - have : 0;
+            uint64_t perModule = sizeof(uint32_t) * (job.provenance ? 3 : 2);
+            if (cm > avail / perModule) {
+                cm = avail / perModule;
+                memoryCap = true;
+            }
+            if (cp > avail / sizeof(double)) {
+                cp = avail / sizeof(double);
+                memoryCap = true;
+            }
+        }
+        cm = std::min<uint64_t>(cm, 0xfffffff0ull);
+        cp = std::min<uint64_t>(cp, 0xfffffff0ull);
+        sizeBuffer(cm, cp);
+        ChunkRewriter w(job, targetAt(0, 0, cm, cp));
+        w.run(0, n);
+        errors[0] = w.error();
+        applied[0] = w.applied();
+        if (failed(b, memoryCap && !(b.modules > job.maxModules))) return result;
+        size_t m = w.modulesWritten(), p = w.paramsWritten();
+        if (overLimit(m, p)) {
+            result.errors.push_back(limitError(job, m, p, m <= job.maxModules));
+            return result;
+        }
+        sizeBuffer(m, p);
+        out.paramStart[m] = static_cast<uint32_t>(p);
         return result;
     }
 
-    // Otherwise each chunk writes into a buffer sized by its bound (capped by the limits);
-    // chunk 0 writes into `out` itself and the others are appended after.
-    chunkBuffers.resize(threads - 1);
-    std::vector<uint64_t> capM(threads), capP(threads);
-    for (unsigned t = 0; t < threads; ++t) {
-        capFor(bounds[t], capM[t], capP[t]);
-        capModuleLimited[t] = capM[t] == std::min<uint64_t>(bounds[t].modules, job.maxModules) &&
-                                      bounds[t].modules > job.maxModules
-                                  ? 1
-                                  : 0;
+    // Count, then fill. Template-only rule sets count from the templates; others choose their
+    // productions in the counting pass and record the choices for the filling pass. Both
+    // passes split the string the same way and every chunk writes in place.
+    std::vector<Bounds> counts(threads);
+    if (exact) {
+        runAll([&](unsigned t) { counts[t] = bound(job, cut[t], cut[t + 1]); });
+    } else {
+        choices.resize(n);
+        runAll([&](unsigned t) {
+            ChunkRewriter w(job, Target{}, Mode::Count, choices.data());
+            w.run(cut[t], cut[t + 1]);
+            errors[t] = w.error();
+            counts[t] = {w.modulesWritten(), w.paramsWritten()};
+        });
     }
+    Bounds total;
+    std::vector<size_t> atM(threads + 1, 0), atP(threads + 1, 0);
+    for (unsigned t = 0; t < threads; ++t) {
+        total.modules += counts[t].modules;
+        total.params += counts[t].params;
+        atM[t + 1] = atM[t] + counts[t].modules;
+        atP[t + 1] = atP[t] + counts[t].params;
+    }
+    if (failed(total, false)) return result;
+    std::fill(applied.begin(), applied.end(), 0);
+    if (overLimit(total.modules, total.params) || total.modules > 0xfffffff0ull ||
+        total.params > 0xfffffff0ull) {
+        result.errors.push_back(limitError(job, total.modules, total.params,
+                                           total.modules <= job.maxModules));
+        return result;
+    }
+    sizeBuffer(total.modules, total.params);
     runAll([&](unsigned t) {
-        LString& buf = t == 0 ? out : chunkBuffers[t - 1];
-        sizeBuffer(buf, capM[t], capP[t]);
-        ChunkRewriter w(job, targetOf(buf, capM[t], capP[t], 0, 0, 0));
+        ChunkRewriter w(job, targetAt(atM[t], atP[t], counts[t].modules, counts[t].params),
+                        exact ? Mode::Direct : Mode::Fill, choices.data());
         w.run(cut[t], cut[t + 1]);
         errors[t] = w.error();
         applied[t] = w.applied();
-        wroteM[t] = w.modulesWritten();
-        wroteP[t] = w.paramsWritten();
-        buf.sym.resize(wroteM[t]);
-        buf.paramStart.resize(wroteM[t] + 1);
-        buf.paramStart[wroteM[t]] = static_cast<uint32_t>(wroteP[t]);
-        buf.params.resize(wroteP[t]);
-        if (job.provenance) buf.origin.resize(wroteM[t]);
     });
-    if (!collect()) return result;
-    if (threads == 1) return result;
-
-    size_t m = 0, p = 0;
-    for (unsigned t = 0; t < threads; ++t) {
-        m += wroteM[t];
-        p += wroteP[t];
-    }
-    if (overLimit(m, p)) {
-        result.errors.push_back(limitError(job, m, p, m <= job.maxModules));
-        return result;
-    }
-    std::vector<size_t> atM(threads, 0), atP(threads, 0);
-    for (unsigned t = 1; t < threads; ++t) {
-        atM[t] = atM[t - 1] + wroteM[t - 1];
-        atP[t] = atP[t - 1] + wroteP[t - 1];
-    }
-    sizeBuffer(out, m, p);
-    auto place = [&](unsigned t) {
-        const LString& c = chunkBuffers[t - 1];
-        size_t bm = atM[t], bp = atP[t];
-        if (c.empty()) return;
-        std::memcpy(out.sym.data() + bm, c.sym.data(), c.size() * sizeof(uint32_t));
-        auto base = static_cast<uint32_t>(bp);
-        for (size_t k = 0; k < c.size(); ++k) out.paramStart[bm + k] = base + c.paramStart[k];
-        if (!c.params.empty())
-            std::memcpy(out.params.data() + bp, c.params.data(), c.params.size() * sizeof(double));
-        if (job.provenance)
-            std::memcpy(out.origin.data() + bm, c.origin.data(), c.size() * sizeof(uint32_t));
-    };
-    {
-        std::vector<std::thread> pool;
-        for (unsigned t = 2; t < threads; ++t) pool.emplace_back(place, t);
-        place(1);
-        for (auto& th : pool) th.join();
-    }
-    out.paramStart[m] = static_cast<uint32_t>(p);
+    out.paramStart[total.modules] = static_cast<uint32_t>(total.params);
+    failed(total, false);
     return result;
 }
 
@@ -766,7 +772,7 @@ namespace {
 /// or the maximum depth is reached, composing provenance.
 std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, uint64_t seed,
                                   int step, double* globals, LString& s, LString& tmp,
-                                  std::vector<LString>& chunks) {
+                                  FlatArray<uint32_t>& choices) {
     if (g.decomposition.empty()) return {};
     Plan plan = makePlan(g.decomposition, g.symbols.size());
     std::vector<uint32_t> match;
@@ -791,7 +797,7 @@ std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, ui
         job.threads = threadCount(opt);
         job.stepNumber = step;
         tmp.clear();
-        PassResult r = rewritePass(job, tmp, chunks);
+        PassResult r = rewritePass(job, tmp, choices);
         if (!r.errors.empty()) return r.errors;
         if (r.applied == 0) break;
         if (job.provenance) {
@@ -843,9 +849,9 @@ Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions optio
         d.current_.origin.resize(d.current_.size());
         for (size_t i = 0; i < d.current_.size(); ++i) d.current_.origin[i] = static_cast<uint32_t>(i);
     }
-    std::vector<LString> chunks;
+    FlatArray<uint32_t> choices;
     std::vector<Diagnostic> errs = decompose(grammar, d.options_, d.seed_, 0, d.globals_.data(),
-                                             d.current_, d.scratch_, chunks);
+                                             d.current_, d.scratch_, choices);
     if (!errs.empty()) {
         r.diagnostics = std::move(errs);
         return r;
@@ -898,11 +904,11 @@ std::vector<Diagnostic> Derivation::step() {
     job.threads = threadCount(options_);
     job.stepNumber = stepNumber;
     next_.clear();
-    PassResult r = rewritePass(job, next_, chunks_);
+    PassResult r = rewritePass(job, next_, choices_);
     if (!r.errors.empty()) return restore(std::move(r.errors));
     size_t working = current_.bytesReserved() + next_.bytesReserved();
     std::vector<Diagnostic> errs =
-        decompose(g, options_, seed_, stepNumber, globals_.data(), next_, scratch_, chunks_);
+        decompose(g, options_, seed_, stepNumber, globals_.data(), next_, scratch_, choices_);
     if (!errs.empty()) return restore(std::move(errs));
     if (g.hasCut) applyCut(next_);
     if (g.endEach.present()) {
@@ -959,7 +965,7 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
                                       ? *globalValues
                                       : std::vector<double>(g.globals.size(), 0.0);
     LString cur, next;
-    std::vector<LString> chunks;
+    FlatArray<uint32_t> choices;
     const LString* in = &s;
     bool multi = g.homomorphism.maxDepth > 1;
     for (uint32_t pass = 0; pass < g.homomorphism.maxDepth; ++pass) {
@@ -983,7 +989,7 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
         job.threads = threadCount(options);
         job.stepNumber = 0;
         next.clear();
-        PassResult pr = rewritePass(job, next, chunks);
+        PassResult pr = rewritePass(job, next, choices);
         if (!pr.errors.empty()) {
             r.diagnostics = std::move(pr.errors);
             return r;

@@ -80,7 +80,7 @@ private:
     LString current_;
     LString next_;
     LString scratch_;                // decomposition passes
-    std::vector<LString> chunks_;    // per-thread output of parallel steps, kept for reuse
+    FlatArray<uint32_t> choices_;    // productions chosen in a step's counting pass
     std::vector<double> globals_;
     std::vector<StepStats> stats_;
     size_t peakBytes_ = 0;

@@ -95,6 +95,8 @@ struct Production {
     std::vector<Pattern> left;   ///< left context, in text order
     std::vector<Pattern> right;  ///< right context, in text order
     uint32_t frameSize = 0;      ///< formal parameters (left, pred, right, in text order), locals
+    uint32_t leftArity = 0;      ///< parameters of the left context (frame slots before pred's)
+    uint32_t formals = 0;        ///< all formal parameters (the locals follow them)
     CodeRef pre;                 ///< statements run when the predecessor and contexts match
     CodeRef cond;                ///< condition; absent means always true
     CodeRef post;                ///< statements run once the production is chosen

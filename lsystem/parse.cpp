@@ -905,6 +905,9 @@ private:
             ok = false;
         }
         p.frameSize = static_cast<uint32_t>(scope.frame.size());
+        for (const Pattern& q : p.left) p.leftArity += q.arity;
+        p.formals = p.leftArity + p.pred.arity;
+        for (const Pattern& q : p.right) p.formals += q.arity;
         p.assignsGlobals = scope.assignsGlobals;
         if (ok) currentRules().productions.push_back(std::move(p));
     }
