@@ -219,13 +219,22 @@ private:
         }
         if (!reserve(n, np)) return;
         if (n == 0) return;  // an empty successor (`*`) writes nothing
-        std::memcpy(symOut_ + o_, t.sym.data(), n * sizeof(uint32_t));
         auto base = static_cast<uint32_t>(t_.paramBase + po_);
+        const uint32_t* tsym = t.sym.data();
         const uint32_t* tps = t.paramStart.data();
+        uint32_t* so = symOut_ + o_;
+        uint32_t* pso = psOut_ + o_;
+        // Plain loops: successors are short, and a library memcpy call costs more than them.
         if (np == 0) {
-            std::fill(psOut_ + o_, psOut_ + o_ + n, base);
+            for (size_t k = 0; k < n; ++k) {
+                so[k] = tsym[k];
+                pso[k] = base;
+            }
         } else {
-            for (size_t k = 0; k < n; ++k) psOut_[o_ + k] = base + tps[k];
+            for (size_t k = 0; k < n; ++k) {
+                so[k] = tsym[k];
+                pso[k] = base + tps[k];
+            }
             std::memcpy(parOut_ + po_, t.params.data(), np * sizeof(double));
         }
         if (orgOut_) std::fill(orgOut_ + o_, orgOut_ + o_ + n, origin(i));
