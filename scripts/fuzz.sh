@@ -33,6 +33,10 @@ export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 artifacts="$build_dir/artifacts"
 mkdir -p "$artifacts"
 log="$build_dir/fuzz.log"
+show_report() {  # the report starts at the sanitizer's or libFuzzer's first ERROR line
+    sed -n '/==[0-9]*==ERROR\|runtime error:\|ERROR: libFuzzer\|ALARM: working on\|out-of-memory/,$p' \
+        "$log" | head -n 120 >&2
+}
 
 # 1. Inputs that once crashed must not crash again.
 mapfile -d '' -t regressions < <(find "$root/fuzz/regressions" -type f \
@@ -40,8 +44,9 @@ mapfile -d '' -t regressions < <(find "$root/fuzz/regressions" -type f \
 if ((${#regressions[@]} > 0)); then
     echo "fuzz: replaying ${#regressions[@]} saved regression input(s)"
     if ! "$fuzzer" -timeout=10 -rss_limit_mb=2048 "${regressions[@]}" >"$log" 2>&1; then
-        tail -n 60 "$log" >&2
-        echo "fuzz: FAILED: a saved regression input in fuzz/regressions/ fails again" >&2
+        show_report
+        echo "fuzz: FAILED: a saved regression input in fuzz/regressions/ fails again" \
+             "($(grep '^Running: ' "$log" | tail -n 1 | sed 's/^Running: //'))" >&2
         exit 1
     fi
 fi
@@ -79,9 +84,7 @@ status=0
 elapsed=$(($(date +%s) - start))
 
 if ((status != 0)); then
-    # The report starts at the sanitizer's or libFuzzer's ERROR line; show it and what follows.
-    sed -n '/==[0-9]*==ERROR\|runtime error:\|ERROR: libFuzzer\|ALARM: working on\|out-of-memory/,$p' \
-        "$log" | head -n 120 >&2
+    show_report
     echo "fuzz: FAILED (exit $status after ${elapsed}s); crashing input in $artifacts/:" >&2
     ls -1t "$artifacts" | head -n 5 >&2
     exit 1
