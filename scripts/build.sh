@@ -16,13 +16,6 @@ args=(-S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release)
 if [[ ! -f "$build_dir/CMakeCache.txt" ]] && command -v ninja >/dev/null 2>&1; then
     args+=(-G Ninja)
 fi
-# bench/ is filled in separately; until it has a CMakeLists.txt, build without benchmarks.
-if [[ -f "$root/bench/CMakeLists.txt" ]]; then
-    args+=(-DSYLVA_BUILD_BENCH=ON)
-else
-    echo "build: bench/CMakeLists.txt not present yet, configuring with SYLVA_BUILD_BENCH=OFF"
-    args+=(-DSYLVA_BUILD_BENCH=OFF)
-fi
 # shellcheck disable=SC2206  # word splitting of the extra arguments is intended
 args+=(${SYLVA_CMAKE_ARGS:-})
 
