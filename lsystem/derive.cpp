@@ -109,6 +109,27 @@ struct Job {
     int stepNumber = 0;  // for messages
 };
 
+/// A job with the fields every pass sets the same way.
+Job makeJob(const Grammar& g, const RuleSet& rules, const Plan& plan, const LString& in,
+            const DeriveOptions& opt, uint64_t seed, int step, uint64_t phase, double* globals) {
+    Job job;
+    job.g = &g;
+    job.rules = &rules;
+    job.plan = &plan;
+    job.in = &in;
+    job.ctx = &in;
+    job.seed = seed;
+    job.step = static_cast<uint64_t>(step);
+    job.phase = phase;
+    job.globals = globals;
+    job.provenance = opt.provenance;
+    job.maxModules = opt.maxModules;
+    job.maxBytes = opt.maxBytes;
+    job.threads = opt.threads != 0 ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
+    job.stepNumber = step;
+    return job;
+}
+
 struct ChunkError {
     bool failed = false;
     bool limit = false;
@@ -765,11 +786,6 @@ Diagnostic blockError(const Grammar& g, const char* block, const std::string& wh
     return d;
 }
 
-unsigned threadCount(const DeriveOptions& o) {
-    if (o.threads != 0) return o.threads;
-    unsigned h = std::thread::hardware_concurrency();
-    return h == 0 ? 1 : h;
-}
 
 }  // namespace
 
@@ -786,25 +802,13 @@ std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, ui
     Plan plan = makePlan(g.decomposition, g.symbols.size());
     std::vector<uint32_t> match;
     for (uint32_t pass = 0; pass < g.decomposition.maxDepth; ++pass) {
-        Job job;
-        job.g = &g;
-        job.rules = &g.decomposition;
-        job.plan = &plan;
-        job.in = &s;
-        job.ctx = &s;
+        Job job = makeJob(g, g.decomposition, plan, s, opt, seed, step,
+                          kPhaseDecomposition + pass, globals);
+        job.provenance = !s.origin.empty() || opt.provenance;
         if (plan.needsBrackets) {
             bracketTable(s, match);
             job.match = &match;
         }
-        job.seed = seed;
-        job.step = static_cast<uint64_t>(step);
-        job.phase = kPhaseDecomposition + pass;
-        job.globals = globals;
-        job.provenance = !s.origin.empty() || opt.provenance;
-        job.maxModules = opt.maxModules;
-        job.maxBytes = opt.maxBytes;
-        job.threads = threadCount(opt);
-        job.stepNumber = step;
         tmp.clear();
         PassResult r = rewritePass(job, tmp, choices);
         if (!r.errors.empty()) return r.errors;
@@ -893,25 +897,12 @@ std::vector<Diagnostic> Derivation::step() {
     }
     Plan plan = makePlan(g.productions, g.symbols.size());
     std::vector<uint32_t> match;
-    Job job;
-    job.g = &g;
-    job.rules = &g.productions;
-    job.plan = &plan;
-    job.in = &current_;
-    job.ctx = &current_;
+    Job job = makeJob(g, g.productions, plan, current_, options_, seed_, stepNumber,
+                      kPhaseProductions, globals_.data());
     if (plan.needsBrackets) {
         bracketTable(current_, match);
         job.match = &match;
     }
-    job.seed = seed_;
-    job.step = static_cast<uint64_t>(stepNumber);
-    job.phase = kPhaseProductions;
-    job.globals = globals_.data();
-    job.provenance = options_.provenance;
-    job.maxModules = options_.maxModules;
-    job.maxBytes = options_.maxBytes;
-    job.threads = threadCount(options_);
-    job.stepNumber = stepNumber;
     next_.clear();
     PassResult r = rewritePass(job, next_, choices_);
     if (!r.errors.empty()) return restore(std::move(r.errors));
@@ -978,25 +969,14 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
     const LString* in = &s;
     bool multi = g.homomorphism.maxDepth > 1;
     for (uint32_t pass = 0; pass < g.homomorphism.maxDepth; ++pass) {
-        Job job;
-        job.g = &g;
-        job.rules = &g.homomorphism;
-        job.plan = &plan;
-        job.in = in;
+        Job job = makeJob(g, g.homomorphism, plan, *in, options, seed, 0,
+                          kPhaseHomomorphism + pass, globals.data());
         // Contexts are always matched in the derived string, not in what the homomorphism
         // made of it (cpfg manual 4.3.2): later passes map each module back to its origin.
         job.ctx = &s;
         job.ctxIndex = pass == 0 ? nullptr : in->origin.data();
         job.match = plan.needsBrackets ? &match : nullptr;
-        job.seed = seed;
-        job.step = 0;
-        job.phase = kPhaseHomomorphism + pass;
-        job.globals = globals.data();
         job.provenance = multi || options.provenance;
-        job.maxModules = options.maxModules;
-        job.maxBytes = options.maxBytes;
-        job.threads = threadCount(options);
-        job.stepNumber = 0;
         next.clear();
         PassResult pr = rewritePass(job, next, choices);
         if (!pr.errors.empty()) {

@@ -305,6 +305,19 @@ private:
         return std::string::npos;
     }
 
+    // The first `c` in [b, e) outside parentheses (a ':' of a ternary inside a parameter
+    // list never ends a successor), or npos.
+    size_t findOutsideParens(char c, size_t b, size_t e) const {
+        int depth = 0;
+        for (size_t i = b; i < e; ++i) {
+            char d = src_.text[i];
+            if (d == '(') ++depth;
+            if (d == ')') --depth;
+            if (d == c && depth == 0) return i;
+        }
+        return std::string::npos;
+    }
+
     // Splits [b, e) at commas outside parentheses.
     std::vector<std::pair<size_t, size_t>> splitArgs(size_t b, size_t e) const {
         std::vector<std::pair<size_t, size_t>> out;
@@ -796,18 +809,7 @@ private:
 
         // Left side: predecessor, then ':' and the statements.
         size_t lb = s.begin, le = arrow;
-        size_t colon = std::string::npos;
-        {
-            int par = 0;
-            for (size_t i = lb; i < le; ++i) {
-                if (t[i] == '(') ++par;
-                if (t[i] == ')') --par;
-                if (t[i] == ':' && par == 0) {
-                    colon = i;
-                    break;
-                }
-            }
-        }
+        size_t colon = findOutsideParens(':', lb, le);
         size_t predEnd = colon == std::string::npos ? le : colon;
         size_t lt = std::string::npos, gt = std::string::npos;
         {
@@ -850,18 +852,7 @@ private:
 
         // Right side: successor, then ':' and the probability.
         size_t rb = arrow + arrowLen, re = s.end;
-        size_t pcolon = std::string::npos;
-        {
-            int par = 0;
-            for (size_t i = rb; i < re; ++i) {
-                if (t[i] == '(') ++par;
-                if (t[i] == ')') --par;
-                if (t[i] == ':' && par == 0) {
-                    pcolon = i;
-                    break;
-                }
-            }
-        }
+        size_t pcolon = findOutsideParens(':', rb, re);
         size_t succEnd = pcolon == std::string::npos ? re : pcolon;
         size_t b2 = rb, e2 = succEnd;
         trim(b2, e2);
@@ -928,19 +919,8 @@ private:
             b = close + 1;
             trim(b, e);
         }
-        size_t ce = e;
         // The post block starts at the first '{' outside parentheses after the condition.
-        {
-            int par = 0;
-            for (size_t i = b; i < e; ++i) {
-                if (t[i] == '(') ++par;
-                if (t[i] == ')') --par;
-                if (t[i] == '{' && par == 0) {
-                    ce = i;
-                    break;
-                }
-            }
-        }
+        size_t ce = std::min(findOutsideParens('{', b, e), e);
         size_t cb = b, cend = ce;
         trim(cb, cend);
         if (cb < cend && !(cend == cb + 1 && t[cb] == '*')) {
