@@ -69,9 +69,9 @@ Plan makePlan(const RuleSet& rules, size_t nsym) {
 
 /// For each bracket, the index of its partner; kNoMatch for an unmatched `]`, size() for an
 /// unmatched `[`. Context matching jumps over branches with it instead of rescanning.
-void bracketTable(const LString& s, std::vector<uint32_t>& match) {
+void bracketTable(const LString& s, FlatArray<uint32_t>& match) {
     size_t n = s.size();
-    match.assign(n, 0);
+    match.resize(n);  // only the entries of brackets are written, and only they are read
     std::vector<uint32_t> stack;
     for (size_t i = 0; i < n; ++i) {
         uint32_t c = s.sym[i];
@@ -97,7 +97,7 @@ struct Job {
     const LString* in = nullptr;
     const LString* ctx = nullptr;         // string the contexts are matched in
     const uint32_t* ctxIndex = nullptr;   // in-module -> ctx-module (null: identity)
-    const std::vector<uint32_t>* match = nullptr;  // bracket table of ctx
+    const FlatArray<uint32_t>* match = nullptr;  // bracket table of ctx
     uint64_t seed = 0;
     uint64_t step = 0;
     uint64_t phase = 0;
@@ -297,7 +297,7 @@ private:
     // whole bracketed branches, stepping out of the current branch at `[`.
     bool matchLeft(const Production& p, size_t ci, double* frame) const {
         const LString& cs = *job_.ctx;
-        const std::vector<uint32_t>& match = *job_.match;
+        const FlatArray<uint32_t>& match = *job_.match;
         const std::vector<uint8_t>& skip = job_.g->contextSkip;
         size_t pos = ci;
         uint32_t off = p.leftArity;
@@ -334,7 +334,7 @@ private:
     // at the `]` that closes the current branch.
     bool matchRight(const Production& p, size_t ci, double* frame, uint32_t off) const {
         const LString& cs = *job_.ctx;
-        const std::vector<uint32_t>& match = *job_.match;
+        const FlatArray<uint32_t>& match = *job_.match;
         const std::vector<uint8_t>& skip = job_.g->contextSkip;
         size_t n = cs.size();
         size_t pos = ci;
@@ -800,7 +800,7 @@ std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, ui
                                   FlatArray<uint32_t>& choices) {
     if (g.decomposition.empty()) return {};
     Plan plan = makePlan(g.decomposition, g.symbols.size());
-    std::vector<uint32_t> match;
+    FlatArray<uint32_t> match;
     for (uint32_t pass = 0; pass < g.decomposition.maxDepth; ++pass) {
         Job job = makeJob(g, g.decomposition, plan, s, opt, seed, step,
                           kPhaseDecomposition + pass, globals);
@@ -896,12 +896,11 @@ std::vector<Diagnostic> Derivation::step() {
             return restore({blockError(g, "StartEach", "a loop ran more than 10 million times")});
     }
     Plan plan = makePlan(g.productions, g.symbols.size());
-    std::vector<uint32_t> match;
     Job job = makeJob(g, g.productions, plan, current_, options_, seed_, stepNumber,
                       kPhaseProductions, globals_.data());
     if (plan.needsBrackets) {
-        bracketTable(current_, match);
-        job.match = &match;
+        bracketTable(current_, match_);
+        job.match = &match_;
     }
     next_.clear();
     PassResult r = rewritePass(job, next_, choices_);
@@ -956,7 +955,7 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
         return r;
     }
     Plan plan = makePlan(g.homomorphism, g.symbols.size());
-    std::vector<uint32_t> match;
+    FlatArray<uint32_t> match;
     if (plan.needsBrackets) bracketTable(s, match);
     uint64_t seed = g.homomorphism.seed.value_or(options.seed.value_or(g.seed.value_or(0)));
     // The homomorphism reads the derivation's globals; what it assigns stays in this copy,

@@ -81,6 +81,7 @@ private:
     LString next_;
     LString scratch_;                // decomposition passes
     FlatArray<uint32_t> choices_;    // productions chosen in a step's counting pass
+    FlatArray<uint32_t> match_;      // bracket-match table of the current string
     std::vector<double> globals_;
     std::vector<StepStats> stats_;
     size_t peakBytes_ = 0;
