@@ -21,6 +21,10 @@ PACKAGES=(
     libcli11-dev        # CLI11 (studio/ command line)
     nlohmann-json3-dev  # nlohmann-json (studio/)
     pkg-config          # used by find modules of some dependencies
+    libglm-dev          # GLM vector math (turtle/)
+    libcgal-dev         # CGAL: polygon triangulation and mesh checks (turtle/)
+    libosd-dev          # OpenSubdiv: Catmull-Clark refinement of the tube cage (turtle/)
+    libtinygltf-dev     # tinygltf: glTF 2.0 export (turtle/)
 )
 
 missing=()

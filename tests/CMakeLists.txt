@@ -1,5 +1,8 @@
 include(GoogleTest)
 add_subdirectory(lsystem)
+if(TARGET sylva_turtle)
+    add_subdirectory(turtle)
+endif()
 if(SYLVA_BUILD_STUDIO)
     add_subdirectory(studio)
 endif()
