@@ -52,7 +52,7 @@ find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 
 add_subdirectory(lsystem)
-# add_subdirectory(turtle)  # enabled once turtle/turtle.cpp lands
+add_subdirectory(turtle)
 
 if(SYLVA_BUILD_STUDIO)
     add_subdirectory(studio)
