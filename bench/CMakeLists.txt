@@ -4,3 +4,13 @@ add_executable(lsystem_bench
     lsystem_bench.cpp
 )
 target_link_libraries(lsystem_bench PRIVATE sylva_lsystem benchmark::benchmark)
+
+# turtle_bench: turtle interpretation speed (issue 3, section 7); run by hand.
+if(TARGET sylva_turtle)
+    add_executable(turtle_bench
+        turtle_bench.cpp
+    )
+    target_link_libraries(turtle_bench PRIVATE sylva_turtle sylva_lsystem benchmark::benchmark)
+    target_compile_definitions(turtle_bench PRIVATE
+        SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+endif()
