@@ -17,8 +17,9 @@ target_link_libraries(sylva_opensubdiv INTERFACE ${SYLVA_OSD_CPU_LIBRARY})
 # mesh_check.cpp), OpenSubdiv's to subdivide.cpp, tinygltf's to gltf.cpp.
 set(SYLVA_TURTLE_SOURCES
     turtle.cpp
-    # tubes.cpp
-    # triangulate.cpp
+    tubes.cpp
+    triangulate.cpp
+    organs.cpp
     # subdivide.cpp
     # export_gltf.cpp
     # export_obj.cpp

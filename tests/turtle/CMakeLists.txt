@@ -1,8 +1,8 @@
 # One line per test source; each is added by the change that brings it.
 add_executable(turtle_tests
     turtle_test.cpp
-    # tubes_test.cpp
-    # triangulate_test.cpp
+    tubes_test.cpp
+    triangulate_test.cpp
     # subdivide_test.cpp
     # export_test.cpp
 )
