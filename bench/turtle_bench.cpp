@@ -61,8 +61,7 @@ std::map<std::string, Figure>& figures() {
     return f;
 }
 
-void runInterpret(benchmark::State& state, const char* label, const std::string& file,
-                  int steps) {
+void runInterpret(benchmark::State& state, const char* label, const std::string& file, int steps) {
     const Workload* w = workload(file, steps, state);
     if (w == nullptr) return;
     size_t segments = 0;
@@ -88,14 +87,12 @@ void runInterpret(benchmark::State& state, const char* label, const std::string&
     state.SetItemsProcessed(static_cast<int64_t>(w->string.size()) * runs);
     state.counters["modules"] = n;
     state.counters["segments"] = static_cast<double>(segments);
-    state.counters["seg/s"] =
-        benchmark::Counter(static_cast<double>(segments) * static_cast<double>(runs),
-                           benchmark::Counter::kIsRate);
+    state.counters["seg/s"] = benchmark::Counter(
+        static_cast<double>(segments) * static_cast<double>(runs), benchmark::Counter::kIsRate);
     figures()[label] = {w->string.size(), segments, total / static_cast<double>(runs)};
 }
 
-void runQueryHook(benchmark::State& state, const char* label, const std::string& file,
-                  int steps) {
+void runQueryHook(benchmark::State& state, const char* label, const std::string& file, int steps) {
     const Workload* w = workload(file, steps, state);
     if (w == nullptr) return;
     LString s = w->string;
@@ -140,8 +137,8 @@ int main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     std::printf("\nturtle (one thread; target: 20 M modules/s, a million segments in < 0.1 s)\n");
-    std::printf("%-28s %11s %11s %10s %12s %12s\n", "workload", "modules", "segments",
-                "seconds", "M modules/s", "M seg/s");
+    std::printf("%-28s %11s %11s %10s %12s %12s\n", "workload", "modules", "segments", "seconds",
+                "M modules/s", "M seg/s");
     for (const auto& [label, f] : figures()) {
         double mps = static_cast<double>(f.modules) / f.seconds / 1e6;
         double sps = static_cast<double>(f.segments) / f.seconds / 1e6;

@@ -21,16 +21,16 @@ using lsys::LString;
 // What a symbol does, looked up once per grammar so that the hot loop switches on a byte.
 enum class Act : uint8_t {
     None,
-    DrawF,   // F: draw; a polygon vertex inside a polygon
-    DrawG,   // G: draw
-    MoveF,   // f: move; a polygon vertex inside a polygon
-    MoveG,   // g: move
-    Left,    // +
-    Right,   // -
-    PitchDown,  // &
-    PitchUp,    // ^
-    RollLeft,   // '\'
-    RollRight,  // /
+    DrawF,           // F: draw; a polygon vertex inside a polygon
+    DrawG,           // G: draw
+    MoveF,           // f: move; a polygon vertex inside a polygon
+    MoveG,           // g: move
+    Left,            // +
+    Right,           // -
+    PitchDown,       // &
+    PitchUp,         // ^
+    RollLeft,        // '\'
+    RollRight,       // /
     TurnAround,      // |
     RollHorizontal,  // $ @v
     SetHeading,      // @R
@@ -47,10 +47,10 @@ enum class Act : uint8_t {
     PolyBegin,
     PolyVertex,
     PolyEnd,
-    Sphere,   // @O
-    Disc,     // @c
-    Surface,  // ~x
-    Cut,      // %
+    Sphere,      // @O
+    Disc,        // @c
+    Surface,     // ~x
+    Cut,         // %
     Elasticity,  // @Ts
     QueryP,
     QueryH,
@@ -60,18 +60,41 @@ enum class Act : uint8_t {
 
 std::vector<Act> actionTable(const Grammar& g) {
     static const std::pair<const char*, Act> kNames[] = {
-        {"F", Act::DrawF},       {"G", Act::DrawG},        {"f", Act::MoveF},
-        {"g", Act::MoveG},       {"+", Act::Left},         {"-", Act::Right},
-        {"&", Act::PitchDown},   {"^", Act::PitchUp},      {"\\", Act::RollLeft},
-        {"/", Act::RollRight},   {"|", Act::TurnAround},   {"$", Act::RollHorizontal},
-        {"@v", Act::RollHorizontal}, {"@R", Act::SetHeading}, {"@M", Act::SetPosition},
-        {"[", Act::Push},        {"]", Act::Pop},          {"!", Act::WidthDec},
-        {"#", Act::WidthInc},    {";", Act::ColorInc},     {",", Act::ColorDec},
-        {"@D", Act::ScaleSet},   {"@Di", Act::ScaleMul},   {"@Dd", Act::ScaleDiv},
-        {"{", Act::PolyBegin},   {".", Act::PolyVertex},   {"}", Act::PolyEnd},
-        {"@O", Act::Sphere},     {"@c", Act::Disc},        {"%", Act::Cut},
-        {"@Ts", Act::Elasticity}, {"?P", Act::QueryP},     {"?H", Act::QueryH},
-        {"?L", Act::QueryL},     {"?U", Act::QueryU},
+        {"F", Act::DrawF},
+        {"G", Act::DrawG},
+        {"f", Act::MoveF},
+        {"g", Act::MoveG},
+        {"+", Act::Left},
+        {"-", Act::Right},
+        {"&", Act::PitchDown},
+        {"^", Act::PitchUp},
+        {"\\", Act::RollLeft},
+        {"/", Act::RollRight},
+        {"|", Act::TurnAround},
+        {"$", Act::RollHorizontal},
+        {"@v", Act::RollHorizontal},
+        {"@R", Act::SetHeading},
+        {"@M", Act::SetPosition},
+        {"[", Act::Push},
+        {"]", Act::Pop},
+        {"!", Act::WidthDec},
+        {"#", Act::WidthInc},
+        {";", Act::ColorInc},
+        {",", Act::ColorDec},
+        {"@D", Act::ScaleSet},
+        {"@Di", Act::ScaleMul},
+        {"@Dd", Act::ScaleDiv},
+        {"{", Act::PolyBegin},
+        {".", Act::PolyVertex},
+        {"}", Act::PolyEnd},
+        {"@O", Act::Sphere},
+        {"@c", Act::Disc},
+        {"%", Act::Cut},
+        {"@Ts", Act::Elasticity},
+        {"?P", Act::QueryP},
+        {"?H", Act::QueryH},
+        {"?L", Act::QueryL},
+        {"?U", Act::QueryU},
     };
     std::vector<Act> t(g.symbols.size(), Act::None);
     for (size_t i = 0; i < g.symbols.size(); ++i) {
@@ -206,7 +229,7 @@ void reserveLarge(std::vector<T>& v, size_t n) {
 }
 
 class Bounds {
-public:
+  public:
     void add(V3 p, double r) {
         lo_.x = std::min(lo_.x, p.x - r), lo_.y = std::min(lo_.y, p.y - r);
         lo_.z = std::min(lo_.z, p.z - r);
@@ -219,7 +242,7 @@ public:
         p.boundsMax = any_ ? toVec3(hi_) : Vec3{};
     }
 
-private:
+  private:
     V3 lo_{HUGE_VAL, HUGE_VAL, HUGE_VAL};
     V3 hi_{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
     bool any_ = false;
@@ -263,8 +286,8 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
         if constexpr (kBuild) {
             Act a = act[sym[i]];
             draws += (a == Act::DrawF) | (a == Act::DrawG);
-            organs += (a == Act::Sphere) | (a == Act::Disc) | (a == Act::Surface) |
-                      (a == Act::PolyEnd);
+            organs +=
+                (a == Act::Sphere) | (a == Act::Disc) | (a == Act::Surface) | (a == Act::PolyEnd);
         }
     }
 
@@ -419,12 +442,24 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                 }
                 break;
             }
-            case Act::Left: rotatePair(st.h, st.l, np ? p[0] * kDegToRad : angle); break;
-            case Act::Right: rotatePair(st.h, st.l, -(np ? p[0] * kDegToRad : angle)); break;
-            case Act::PitchDown: rotatePair(st.h, st.u, -(np ? p[0] * kDegToRad : angle)); break;
-            case Act::PitchUp: rotatePair(st.h, st.u, np ? p[0] * kDegToRad : angle); break;
-            case Act::RollLeft: rotatePair(st.l, st.u, -(np ? p[0] * kDegToRad : angle)); break;
-            case Act::RollRight: rotatePair(st.l, st.u, np ? p[0] * kDegToRad : angle); break;
+            case Act::Left:
+                rotatePair(st.h, st.l, np ? p[0] * kDegToRad : angle);
+                break;
+            case Act::Right:
+                rotatePair(st.h, st.l, -(np ? p[0] * kDegToRad : angle));
+                break;
+            case Act::PitchDown:
+                rotatePair(st.h, st.u, -(np ? p[0] * kDegToRad : angle));
+                break;
+            case Act::PitchUp:
+                rotatePair(st.h, st.u, np ? p[0] * kDegToRad : angle);
+                break;
+            case Act::RollLeft:
+                rotatePair(st.l, st.u, -(np ? p[0] * kDegToRad : angle));
+                break;
+            case Act::RollRight:
+                rotatePair(st.l, st.u, np ? p[0] * kDegToRad : angle);
+                break;
             case Act::TurnAround:
                 st.h = -st.h;
                 st.l = -st.l;
@@ -442,16 +477,16 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
             case Act::SetHeading: {
                 if (np < 3) {
                     errModule = i;
-                    return fmt::format("module {} (`@R`): needs 3 or 6 parameters "
-                                       "(hx,hy,hz[,ux,uy,uz]), has {}",
-                                       i, np);
+                    return fmt::format(
+                        "module {} (`@R`): needs 3 or 6 parameters "
+                        "(hx,hy,hz[,ux,uy,uz]), has {}",
+                        i, np);
                 }
                 V3 h{p[0], p[1], p[2]};
                 double m = norm(h);
                 if (!(m > 1e-300)) {
                     errModule = i;
-                    return fmt::format("module {} (`@R`): the heading (0,0,0) has no direction",
-                                       i);
+                    return fmt::format("module {} (`@R`): the heading (0,0,0) has no direction", i);
                 }
                 h = h * (1 / m);
                 bool done = false;
@@ -490,8 +525,8 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
             case Act::SetPosition:
                 if (np < 2) {
                     errModule = i;
-                    return fmt::format("module {} (`@M`): needs the parameters (x,y,z), has {}",
-                                       i, np);
+                    return fmt::format("module {} (`@M`): needs the parameters (x,y,z), has {}", i,
+                                       np);
                 }
                 st.pos.x = p[0];
                 st.pos.y = p[1];
@@ -513,12 +548,24 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
             case Act::WidthDec:
                 st.width = np ? p[0] : std::max(0.0, st.width - ts.lineWidthIncrement);
                 break;
-            case Act::WidthInc: st.width = np ? p[0] : st.width + ts.lineWidthIncrement; break;
-            case Act::ColorInc: st.color = np ? p[0] : st.color + ts.colorIncrement; break;
-            case Act::ColorDec: st.color = np ? p[0] : st.color - ts.colorIncrement; break;
-            case Act::ScaleSet: st.scale = np ? p[0] : ts.initialScale; break;
-            case Act::ScaleMul: st.scale = np ? p[0] : st.scale * ts.scaleMultiplier; break;
-            case Act::ScaleDiv: st.scale = np ? p[0] : st.scale / ts.scaleMultiplier; break;
+            case Act::WidthInc:
+                st.width = np ? p[0] : st.width + ts.lineWidthIncrement;
+                break;
+            case Act::ColorInc:
+                st.color = np ? p[0] : st.color + ts.colorIncrement;
+                break;
+            case Act::ColorDec:
+                st.color = np ? p[0] : st.color - ts.colorIncrement;
+                break;
+            case Act::ScaleSet:
+                st.scale = np ? p[0] : ts.initialScale;
+                break;
+            case Act::ScaleMul:
+                st.scale = np ? p[0] : st.scale * ts.scaleMultiplier;
+                break;
+            case Act::ScaleDiv:
+                st.scale = np ? p[0] : st.scale / ts.scaleMultiplier;
+                break;
             case Act::PolyBegin: {
                 OpenPolygon op;
                 op.vertexStart = static_cast<uint32_t>(polyScratch.size());
@@ -604,7 +651,7 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
             case Act::QueryL:
             case Act::QueryU:
                 if constexpr (!kBuild) {
-                    V3 v = a == Act::QueryP ? st.pos
+                    V3 v = a == Act::QueryP   ? st.pos
                            : a == Act::QueryH ? st.h
                            : a == Act::QueryL ? st.l
                                               : st.u;
@@ -614,14 +661,16 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                     if (np > 2) w[2] = v.z;
                 }
                 break;
-            case Act::None: break;
+            case Act::None:
+                break;
         }
     }
     if (!polygons.empty()) {
         errModule = polygons.back().module;
-        return fmt::format("module {} (`{{`): polygon never closed: no `}}` before the end of "
-                           "the string",
-                           polygons.back().module);
+        return fmt::format(
+            "module {} (`{{`): polygon never closed: no `}}` before the end of "
+            "the string",
+            polygons.back().module);
     }
     if constexpr (kBuild) bounds.write(*plant);
     return {};

@@ -30,8 +30,8 @@ struct InterpretOptions {
     std::optional<double> initialScale;        ///< turtle scale (1)
     std::optional<double> scaleMultiplier;     ///< for @Di and @Dd without parameter (1)
     std::optional<std::array<double, 3>> tropismDirection;  ///< T of ABOP 2.2 (none)
-    std::optional<double> elasticity;          ///< e of ABOP 2.2 (0: no tropism)
-    size_t maxSegments = 20'000'000;           ///< more drawn segments than this is an error
+    std::optional<double> elasticity;                       ///< e of ABOP 2.2 (0: no tropism)
+    size_t maxSegments = 20'000'000;  ///< more drawn segments than this is an error
 };
 
 /// The turtle settings in effect: options, else the grammar's statements, else cpfg's defaults.

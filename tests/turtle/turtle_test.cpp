@@ -6,6 +6,8 @@
 // `%` reaches the turtle; grammars are derived only where the test is about derivation.
 // Positions are floats in the Plant: tolerances are 1e-5 for unit-sized figures unless stated.
 
+#include "turtle/turtle.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,7 +21,6 @@
 #include "lsystem/parse.h"
 #include "lsystem/text.h"
 #include "turtle/plant.h"
-#include "turtle/turtle.h"
 
 namespace sylva::turtle {
 namespace {
@@ -371,9 +372,9 @@ TEST(TurtleOrgans, AttachToTheCurrentBone) {
     Plant p = plantOf("@O(1)F[{.f.+(90)f.}]F@O(2)@c~l(3)", "angle increment: 90\n");
     const Organs& o = p.organs;
     ASSERT_EQ(o.size(), 5u);
-    EXPECT_EQ(o.kind, (std::vector<OrganKind>{OrganKind::Sphere, OrganKind::Polygon,
-                                              OrganKind::Sphere, OrganKind::Disc,
-                                              OrganKind::Surface}));
+    EXPECT_EQ(o.kind,
+              (std::vector<OrganKind>{OrganKind::Sphere, OrganKind::Polygon, OrganKind::Sphere,
+                                      OrganKind::Disc, OrganKind::Surface}));
     EXPECT_EQ(o.bone, (std::vector<int32_t>{-1, 0, 1, 1, 1}));
     EXPECT_EQ(o.vertexStart, (std::vector<uint32_t>{0, 0, 3, 3, 3, 3}));
     ASSERT_EQ(o.polygonVertices.size(), 3u);
