@@ -9,6 +9,7 @@
 #include <glm/vec3.hpp>
 
 #include "turtle/triangulate.h"
+#include "turtle/tubes.h"
 
 namespace sylva::turtle {
 namespace {
@@ -173,12 +174,15 @@ std::vector<std::string_view> surfaceNames() { return {"leaf", "petal", "blade"}
 SkinnedMesh buildOrgans(const Plant& plant, const OrganOptions& options) {
     const Organs& organs = plant.organs;
     SkinnedMesh mesh;
+    const std::vector<uint16_t> joint = jointIndices(plant.skeleton);
     for (size_t o = 0; o < organs.size(); ++o) {
         const Transform& frame = organs.frame[o];
         const dvec3 origin = column(frame, 3), ax = column(frame, 0), ay = column(frame, 1),
                     az = column(frame, 2);
         auto place = [&](const dvec3& p) { return origin + p.x * ax + p.y * ay + p.z * az; };
-        Builder out{mesh, {uint16_t(std::max(organs.bone[o], 0)), 0, 0, 0}, organs.material[o]};
+        const int32_t bone = organs.bone[o];
+        const uint16_t j = bone >= 0 && size_t(bone) < joint.size() ? joint[bone] : 0;
+        Builder out{mesh, {j, 0, 0, 0}, organs.material[o]};
         const uint32_t firstVertex = uint32_t(mesh.positions.size());
         const size_t firstIndex = mesh.indices.size();
         const Vec3 scale = organs.scale[o];

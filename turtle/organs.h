@@ -42,7 +42,7 @@ std::vector<std::string_view> surfaceNames();
 
 /// Builds every organ of the plant as one triangle mesh, each vertex bound to the organ's bone
 /// with weight 1 (an organ with bone -1 is bound to bone 0, which must then be a root at rest
-/// as it is when the plant starts with an organ).
+/// as it is when the plant starts with an organ; bones past 65535 through jointIndices).
 /// - Polygon: triangulatePolygon of its world-space vertices (concave polygons work); flat
 ///   normals along its Newell normal; uv the vertex's coordinates in the organ frame's X/Y,
 ///   scaled to [0,1] by the polygon's extent.

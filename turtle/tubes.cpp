@@ -67,6 +67,27 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
         }
     }
 
+    const std::vector<uint16_t> joint = jointIndices(sk);
+
+    // Exact sizes: every bone gives s rings, every axis one more ring and two cap centres;
+    // a cap is k/2 quads and a triangle for odd k.
+    size_t axes = 0;
+    for (size_t b = 0; b < boneCount; ++b) axes += !continues[b];
+    const size_t capFaces = size_t(k + 1) / 2, capIndices = 4 * size_t(k / 2) + 3 * size_t(k % 2);
+    const size_t vertexCount = (boneCount * s + axes) * k + 2 * axes;
+    cage.positions.reserve(vertexCount);
+    cage.uvs.reserve(vertexCount);
+    cage.joints.reserve(vertexCount);
+    cage.weights.reserve(vertexCount);
+    cage.faceSize.reserve(boneCount * s * k + 2 * axes * capFaces);
+    cage.faceMaterial.reserve(boneCount * s * k + 2 * axes * capFaces);
+    cage.faceIndices.reserve(4 * boneCount * s * k + 2 * axes * capIndices);
+    std::vector<double> cosTable(k), sinTable(k);
+    for (int j = 0; j < k; ++j) {
+        cosTable[j] = std::cos(2 * M_PI * j / k);
+        sinTable[j] = std::sin(2 * M_PI * j / k);
+    }
+
     std::vector<int32_t> chain;
     std::vector<Ring> rings;
     for (size_t first = 0; first < boneCount; ++first) {
@@ -146,14 +167,14 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
             const dvec3 side = glm::cross(r.tangent, ref);
 
             // Skin influences of this ring.
-            std::array<uint16_t, 4> joints{uint16_t(chain[r.bone]), 0, 0, 0};
+            std::array<uint16_t, 4> joints{joint[chain[r.bone]], 0, 0, 0};
             std::array<float, 4> weights{1, 0, 0, 0};
             const bool isLast = m == ringCount - 1;
             if (r.bone > 0 && !isLast) {
                 const double h = halfBlend(r.bone);
                 if (r.offset < h || (h == 0 && r.offset == 0)) {
                     const double w = blend(h, r.offset);
-                    joints = {uint16_t(chain[r.bone]), uint16_t(chain[r.bone - 1]), 0, 0};
+                    joints = {joint[chain[r.bone]], joint[chain[r.bone - 1]], 0, 0};
                     weights = {float(w), float(1 - w), 0, 0};
                 }
             }
@@ -162,7 +183,7 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
                 const double e = length(r.bone) - r.offset;
                 if (e < h) {
                     const double w = blend(h, -e);
-                    joints = {uint16_t(chain[r.bone]), uint16_t(chain[r.bone + 1]), 0, 0};
+                    joints = {joint[chain[r.bone]], joint[chain[r.bone + 1]], 0, 0};
                     weights = {float(1 - w), float(w), 0, 0};
                 }
             }
@@ -171,9 +192,7 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
             }
 
             for (int j = 0; j < k; ++j) {
-                const double theta = 2 * M_PI * j / k;
-                const dvec3 p =
-                    r.centre + r.radius * (std::cos(theta) * ref + std::sin(theta) * side);
+                const dvec3 p = r.centre + r.radius * (cosTable[j] * ref + sinTable[j] * side);
                 cage.positions.push_back(toVec3(p));
                 cage.uvs.push_back({float(j) / k, float(r.arc)});
                 cage.joints.push_back(joints);
@@ -188,12 +207,12 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
         cage.positions.push_back(
             toVec3(r0.centre - options.baseCapHeight * r0.radius * r0.tangent));
         cage.uvs.push_back({0, float(-options.baseCapHeight * r0.radius)});
-        cage.joints.push_back({uint16_t(chain[0]), 0, 0, 0});
+        cage.joints.push_back({joint[chain[0]], 0, 0, 0});
         cage.weights.push_back({1, 0, 0, 0});
         const uint32_t tipCentre = baseCentre + 1;
         cage.positions.push_back(toVec3(rn.centre + options.tipCapHeight * rn.radius * rn.tangent));
         cage.uvs.push_back({0, float(rn.arc + options.tipCapHeight * rn.radius)});
-        cage.joints.push_back({uint16_t(chain[n - 1]), 0, 0, 0});
+        cage.joints.push_back({joint[chain[n - 1]], 0, 0, 0});
         cage.weights.push_back({1, 0, 0, 0});
 
         auto vertex = [&](int ring, int j) { return start + uint32_t(ring * k + (j % k)); };
@@ -235,6 +254,15 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
         }
     }
     return cage;
+}
+
+std::vector<uint16_t> jointIndices(const Skeleton& skeleton) {
+    std::vector<uint16_t> joint(skeleton.size(), 0);
+    for (size_t b = 0; b < skeleton.size(); ++b) {
+        const int32_t p = skeleton.parent[b];
+        joint[b] = b <= kMaxJoint ? uint16_t(b) : (p >= 0 ? joint[p] : uint16_t(0));
+    }
+    return joint;
 }
 
 void computeSmoothNormals(SkinnedMesh& mesh) {

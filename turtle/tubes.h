@@ -3,6 +3,10 @@
 /// cylinder (quads on the sides, quad caps at both ends), skinned to its bones. The cage is the
 /// input of subdivision; computeSmoothNormals serves the triangle meshes built here.
 
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
 #include "turtle/plant.h"
 
 namespace sylva::turtle {
@@ -54,8 +58,18 @@ struct TubeOptions {
 /// blend length; likewise with the joint to bone i-1); blend lengths are capped by the shorter
 /// bone so at most two bones influence a vertex. A joint ring (a = J) is half and half. The
 /// axis's first ring and base cap follow its first bone, its last ring and tip cap its last
-/// bone. faceMaterial is the material of the bone a face lies on (caps: the end bones).
+/// bone. faceMaterial is the material of the bone a face lies on (caps: the end bones). Bones
+/// past kMaxJoint are bound through jointIndices.
 Cage buildTubes(const Plant& plant, const TubeOptions& options = {});
+
+/// The largest bone index a vertex can name (Cage and SkinnedMesh joints are uint16, as glTF's
+/// JOINTS_0).
+constexpr size_t kMaxJoint = 65535;
+
+/// The joint each bone's vertices are bound to: the bone itself up to kMaxJoint; beyond that
+/// (joints are 16-bit) its nearest ancestor within range, so the vertices follow that ancestor
+/// rigidly, or 0 for a root beyond range. Used by buildTubes and buildOrgans.
+std::vector<uint16_t> jointIndices(const Skeleton& skeleton);
 
 /// Replaces mesh.normals by smooth, area-weighted vertex normals of its triangles (a vertex
 /// used by no triangle, or whose triangles have no area, gets (0, 1, 0)).

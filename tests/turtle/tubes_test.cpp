@@ -422,6 +422,20 @@ TEST(Tubes, VertexBoundToOneBoneMovesRigidlyWithIt) {
         }
 }
 
+TEST(Tubes, BonesPast16BitJointsFollowTheirNearestAncestorInRange) {
+    // Joints are uint16: bone 70000 of a chain binds to bone 65535; a root past the range to 0.
+    Skeleton sk;
+    for (int b = 0; b < 70000; ++b) sk.parent.push_back(b - 1);
+    sk.parent[66000] = -1;
+    const std::vector<uint16_t> joint = jointIndices(sk);
+    EXPECT_EQ(joint[12345], 12345);
+    EXPECT_EQ(joint[65535], 65535);
+    EXPECT_EQ(joint[65536], 65535);
+    EXPECT_EQ(joint[65999], 65535);
+    EXPECT_EQ(joint[66000], 0);
+    EXPECT_EQ(joint[69999], 0);
+}
+
 TEST(Tubes, EmptyPlantGivesAnEmptyCage) {
     const Cage cage = buildTubes(Plant{});
     EXPECT_EQ(cage.vertexCount(), 0u);
