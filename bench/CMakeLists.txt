@@ -14,3 +14,11 @@ if(TARGET sylva_turtle)
     target_compile_definitions(turtle_bench PRIVATE
         SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endif()
+
+# mesh_bench: stencils, refinement and glb writing (issue 3, section 7); run by hand.
+if(TARGET sylva_turtle)
+    add_executable(mesh_bench
+        mesh_bench.cpp
+    )
+    target_link_libraries(mesh_bench PRIVATE sylva_turtle sylva_lsystem benchmark::benchmark)
+endif()

@@ -25,7 +25,14 @@ PACKAGES=(
     libcgal-dev         # CGAL: polygon triangulation and mesh checks (turtle/)
     libosd-dev          # OpenSubdiv: Catmull-Clark refinement of the tube cage (turtle/)
     libtinygltf-dev     # tinygltf: glTF 2.0 export (turtle/)
+    nodejs              # runs the Khronos glTF validator (scripts/gltf-validate.sh, tests/turtle)
 )
+# npm installs the validator. Debian 12 ships it as its own package; a Node.js from NodeSource
+# bundles npm (and conflicts with Debian's), so the package is only asked for when no npm is
+# on the PATH.
+if ! command -v npm >/dev/null 2>&1; then
+    PACKAGES+=(npm)     # the npm registry client (gltf-validator is an npm package)
+fi
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do

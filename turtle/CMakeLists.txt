@@ -20,9 +20,9 @@ set(SYLVA_TURTLE_SOURCES
     tubes.cpp
     triangulate.cpp
     organs.cpp
-    # subdivide.cpp
-    # export_gltf.cpp
-    # export_obj.cpp
+    subdivide.cpp
+    export_gltf.cpp
+    export_obj.cpp
 )
 add_library(sylva_turtle STATIC ${SYLVA_TURTLE_SOURCES})
 target_include_directories(sylva_turtle PUBLIC ${SYLVA_ROOT_INCLUDE})

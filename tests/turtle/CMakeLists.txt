@@ -3,8 +3,8 @@ add_executable(turtle_tests
     turtle_test.cpp
     tubes_test.cpp
     triangulate_test.cpp
-    # subdivide_test.cpp
-    # export_test.cpp
+    subdivide_test.cpp
+    export_test.cpp
 )
 target_link_libraries(turtle_tests PRIVATE sylva_turtle sylva_lsystem GTest::gtest_main)
 target_compile_definitions(turtle_tests PRIVATE

@@ -1,0 +1,415 @@
+// glTF 2.0 export through tinygltf (Debian's libtinygltf: the implementation, with its JSON
+// library, is compiled into the shared library, so only the declarations are included here).
+
+#include "turtle/export_gltf.h"
+
+#include <fmt/format.h>
+#include <tiny_gltf.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <system_error>
+
+namespace sylva::turtle {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+lsys::Diagnostic error(const fs::path& path, std::string message) {
+    return lsys::Diagnostic{path.string(), 0, 0, std::move(message), ""};
+}
+
+// Palettes in linear RGB: a few barks (grey-brown to red-brown) and greens (deep to yellow).
+constexpr std::array<std::array<float, 3>, 6> kBark{{{0.20f, 0.12f, 0.07f},
+                                                     {0.15f, 0.11f, 0.08f},
+                                                     {0.26f, 0.16f, 0.09f},
+                                                     {0.12f, 0.10f, 0.09f},
+                                                     {0.30f, 0.20f, 0.12f},
+                                                     {0.22f, 0.09f, 0.05f}}};
+constexpr std::array<std::array<float, 3>, 6> kLeaf{{{0.06f, 0.22f, 0.03f},
+                                                     {0.10f, 0.30f, 0.04f},
+                                                     {0.04f, 0.15f, 0.03f},
+                                                     {0.20f, 0.32f, 0.05f},
+                                                     {0.35f, 0.30f, 0.04f},
+                                                     {0.45f, 0.10f, 0.15f}}};
+
+/// Appends `bytes` to the buffer at an offset aligned to 4; returns the offset.
+size_t appendAligned(std::vector<unsigned char>& buf, const void* bytes, size_t size) {
+    while (buf.size() % 4 != 0) buf.push_back(0);
+    const size_t at = buf.size();
+    buf.resize(at + size);
+    if (size) std::memcpy(buf.data() + at, bytes, size);
+    return at;
+}
+
+int addView(tinygltf::Model& model, size_t offset, size_t length, int target) {
+    tinygltf::BufferView v;
+    v.buffer = 0;
+    v.byteOffset = offset;
+    v.byteLength = length;
+    v.target = target;
+    model.bufferViews.push_back(v);
+    return static_cast<int>(model.bufferViews.size() - 1);
+}
+
+int addAccessor(tinygltf::Model& model, int view, int componentType, int type, size_t count,
+                std::vector<double> min = {}, std::vector<double> max = {}) {
+    tinygltf::Accessor a;
+    a.bufferView = view;
+    a.byteOffset = 0;
+    a.componentType = componentType;
+    a.type = type;
+    a.count = count;
+    a.minValues = std::move(min);
+    a.maxValues = std::move(max);
+    model.accessors.push_back(a);
+    return static_cast<int>(model.accessors.size() - 1);
+}
+
+/// Splits a rigid (or uniformly scaled) column-major matrix into translation, rotation
+/// quaternion (x, y, z, w) and scale.
+void decompose(const Transform& t, tinygltf::Node& node) {
+    const auto& m = t.m;
+    double s[3], r[3][3];  // r[col][row]
+    for (int c = 0; c < 3; ++c) {
+        s[c] = std::sqrt(double(m[4 * c]) * m[4 * c] + double(m[4 * c + 1]) * m[4 * c + 1] +
+                         double(m[4 * c + 2]) * m[4 * c + 2]);
+        for (int k = 0; k < 3; ++k) r[c][k] = s[c] > 0 ? m[4 * c + k] / s[c] : (c == k);
+    }
+    const double det = r[0][0] * (r[1][1] * r[2][2] - r[2][1] * r[1][2]) -
+                       r[1][0] * (r[0][1] * r[2][2] - r[2][1] * r[0][2]) +
+                       r[2][0] * (r[0][1] * r[1][2] - r[1][1] * r[0][2]);
+    if (det < 0) {
+        s[0] = -s[0];
+        for (int k = 0; k < 3; ++k) r[0][k] = -r[0][k];
+    }
+    // Shepperd's method on R (element (row i, col j) = r[j][i]).
+    auto R = [&](int i, int j) { return r[j][i]; };
+    double q[4];  // x y z w
+    const double tr = R(0, 0) + R(1, 1) + R(2, 2);
+    if (tr > 0) {
+        double k = std::sqrt(tr + 1.0) * 2;
+        q[3] = 0.25 * k;
+        q[0] = (R(2, 1) - R(1, 2)) / k;
+        q[1] = (R(0, 2) - R(2, 0)) / k;
+        q[2] = (R(1, 0) - R(0, 1)) / k;
+    } else if (R(0, 0) > R(1, 1) && R(0, 0) > R(2, 2)) {
+        double k = std::sqrt(1.0 + R(0, 0) - R(1, 1) - R(2, 2)) * 2;
+        q[3] = (R(2, 1) - R(1, 2)) / k;
+        q[0] = 0.25 * k;
+        q[1] = (R(0, 1) + R(1, 0)) / k;
+        q[2] = (R(0, 2) + R(2, 0)) / k;
+    } else if (R(1, 1) > R(2, 2)) {
+        double k = std::sqrt(1.0 + R(1, 1) - R(0, 0) - R(2, 2)) * 2;
+        q[3] = (R(0, 2) - R(2, 0)) / k;
+        q[0] = (R(0, 1) + R(1, 0)) / k;
+        q[1] = 0.25 * k;
+        q[2] = (R(1, 2) + R(2, 1)) / k;
+    } else {
+        double k = std::sqrt(1.0 + R(2, 2) - R(0, 0) - R(1, 1)) * 2;
+        q[3] = (R(1, 0) - R(0, 1)) / k;
+        q[0] = (R(0, 2) + R(2, 0)) / k;
+        q[1] = (R(1, 2) + R(2, 1)) / k;
+        q[2] = 0.25 * k;
+    }
+    const double ql = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (double& c : q) c /= ql;
+    if (std::abs(q[3]) < 1 - 1e-12) node.rotation = {q[0], q[1], q[2], q[3]};
+    if (std::abs(s[0] - 1) > 1e-6 || std::abs(s[1] - 1) > 1e-6 || std::abs(s[2] - 1) > 1e-6)
+        node.scale = {s[0], s[1], s[2]};
+    if (m[12] != 0 || m[13] != 0 || m[14] != 0) node.translation = {m[12], m[13], m[14]};
+}
+
+std::atomic<unsigned> gTempCounter{0};
+
+/// A unique temporary name in `dir` for `name`.
+fs::path tempName(const fs::path& dir, const std::string& name) {
+    return dir / fmt::format(".{}.tmp-{}-{}", name, ::getpid(), gTempCounter++);
+}
+
+}  // namespace
+
+ExportMaterial exportMaterial(uint16_t colorIndex, bool organ) {
+    ExportMaterial m;
+    const auto& c = organ ? kLeaf[colorIndex % kLeaf.size()] : kBark[colorIndex % kBark.size()];
+    m.name = fmt::format("{}_{}", organ ? "leaf" : "bark", colorIndex);
+    m.baseColor = {c[0], c[1], c[2], 1.0f};
+    m.metallic = 0;
+    m.roughness = organ ? 0.6f : 0.9f;
+    // Organs carry their own back side (turtle/organs.h), so no material is double-sided.
+    m.doubleSided = false;
+    return m;
+}
+
+void appendMesh(SkinnedMesh& dst, const SkinnedMesh& src) {
+    const uint32_t base = static_cast<uint32_t>(dst.positions.size());
+    auto cat = [](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); };
+    cat(dst.positions, src.positions);
+    cat(dst.normals, src.normals);
+    cat(dst.uvs, src.uvs);
+    cat(dst.joints, src.joints);
+    cat(dst.weights, src.weights);
+    dst.indices.reserve(dst.indices.size() + src.indices.size());
+    for (uint32_t i : src.indices) dst.indices.push_back(base + i);
+    cat(dst.triangleMaterial, src.triangleMaterial);
+}
+
+std::vector<lsys::Diagnostic> checkExportMesh(const Plant& plant, const SkinnedMesh& mesh) {
+    std::vector<lsys::Diagnostic> out;
+    auto fail = [&](std::string m) { out.push_back(lsys::Diagnostic{"", 0, 0, std::move(m), ""}); };
+    const size_t n = mesh.vertexCount();
+    if (mesh.normals.size() != n || mesh.uvs.size() != n || mesh.joints.size() != n ||
+        mesh.weights.size() != n)
+        fail(fmt::format("the mesh has {} positions but {} normals, {} uvs, {} joints and {} "
+                         "weights",
+                         n, mesh.normals.size(), mesh.uvs.size(), mesh.joints.size(),
+                         mesh.weights.size()));
+    if (mesh.indices.size() % 3 != 0)
+        fail(fmt::format("the mesh has {} triangle indices, not a multiple of 3",
+                         mesh.indices.size()));
+    if (mesh.triangleMaterial.size() != mesh.triangleCount())
+        fail(fmt::format("the mesh has {} triangles but {} triangle materials",
+                         mesh.triangleCount(), mesh.triangleMaterial.size()));
+    if (!out.empty()) return out;
+    for (size_t i = 0; i < mesh.indices.size(); ++i)
+        if (mesh.indices[i] >= n) {
+            fail(fmt::format("triangle index {} is {}, past the {} vertices", i, mesh.indices[i],
+                             n));
+            return out;
+        }
+    const size_t bones = plant.skeleton.size();
+    for (size_t v = 0; v < n; ++v) {
+        const Vec3& p = mesh.positions[v];
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+            fail(fmt::format("vertex {} has a position that is not finite", v));
+            return out;
+        }
+        for (int j = 0; j < 4; ++j)
+            if (bones > 0 && mesh.weights[v][j] != 0 && mesh.joints[v][j] >= bones) {
+                fail(fmt::format("vertex {} is bound to bone {} but the skeleton has {} bones",
+                                 v, mesh.joints[v][j], bones));
+                return out;
+            }
+    }
+    return out;
+}
+
+std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant,
+                                        const SkinnedMesh& mesh,
+                                        const MeshExportOptions& options) {
+    std::vector<lsys::Diagnostic> errors = checkExportMesh(plant, mesh);
+    for (lsys::Diagnostic& d : errors) d.file = path.string();
+    if (!errors.empty()) return errors;
+    const std::string ext = path.extension().string();
+    const bool binary = options.binary ? *options.binary : ext != ".gltf";
+    if (!options.binary && ext != ".glb" && ext != ".gltf")
+        return {error(path, "a glTF file name must end in .glb or .gltf")};
+    if (mesh.triangleCount() == 0) return {error(path, "the mesh has no triangles to export")};
+    const Skeleton& sk = plant.skeleton;
+    const size_t bones = sk.size();
+    if (bones > 65536)
+        return {error(path, fmt::format("the skeleton has {} bones; JOINTS_0 as unsigned short "
+                                        "addresses at most 65536",
+                                        bones))};
+    if (sk.restLocal.size() != bones || sk.inverseBind.size() != bones)
+        return {error(path, fmt::format("the skeleton has {} bones but {} rest transforms and "
+                                        "{} inverse bind matrices",
+                                        bones, sk.restLocal.size(), sk.inverseBind.size()))};
+
+    tinygltf::Model model;
+    model.asset.version = "2.0";
+    model.asset.generator = "sylva 0.1.0";
+    std::vector<unsigned char>& buf = model.buffers.emplace_back().data;
+    const size_t n = mesh.vertexCount();
+    constexpr int kArray = TINYGLTF_TARGET_ARRAY_BUFFER;
+    constexpr int kElements = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;
+    constexpr int kFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
+
+    // Vertex attributes, shared by every primitive.
+    std::vector<double> lo(3, INFINITY), hi(3, -INFINITY);
+    for (const Vec3& p : mesh.positions) {
+        lo[0] = std::min<double>(lo[0], p.x), hi[0] = std::max<double>(hi[0], p.x);
+        lo[1] = std::min<double>(lo[1], p.y), hi[1] = std::max<double>(hi[1], p.y);
+        lo[2] = std::min<double>(lo[2], p.z), hi[2] = std::max<double>(hi[2], p.z);
+    }
+    std::map<std::string, int> attributes;
+    auto vertexAttribute = [&](const char* name, const void* data, size_t bytes, int component,
+                               int type, std::vector<double> mn = {}, std::vector<double> mx = {}) {
+        int view = addView(model, appendAligned(buf, data, bytes), bytes, kArray);
+        attributes[name] = addAccessor(model, view, component, type, n, mn, mx);
+    };
+    static_assert(sizeof(Vec3) == 12 && sizeof(std::array<float, 2>) == 8);
+    vertexAttribute("POSITION", mesh.positions.data(), n * 12, kFloat, TINYGLTF_TYPE_VEC3, lo, hi);
+    {
+        // Unit length to float precision (the validator allows 5e-4).
+        std::vector<Vec3> nrm(mesh.normals);
+        for (Vec3& v : nrm) {
+            double l = std::sqrt(double(v.x) * v.x + double(v.y) * v.y + double(v.z) * v.z);
+            v = l > 0 ? Vec3{float(v.x / l), float(v.y / l), float(v.z / l)} : Vec3{0, 1, 0};
+        }
+        vertexAttribute("NORMAL", nrm.data(), n * 12, kFloat, TINYGLTF_TYPE_VEC3);
+    }
+    vertexAttribute("TEXCOORD_0", mesh.uvs.data(), n * 8, kFloat, TINYGLTF_TYPE_VEC2);
+    if (bones > 0) {
+        // Weights renormalised in float, the rounding error given to the largest, so each
+        // vertex's weights sum to 1 as closely as float allows; unused slots get joint 0.
+        std::vector<std::array<uint16_t, 4>> joints(n);
+        std::vector<std::array<float, 4>> weights(n);
+        for (size_t v = 0; v < n; ++v) {
+            std::array<float, 4> w = mesh.weights[v];
+            float sum = 0;
+            int big = 0;
+            for (int j = 0; j < 4; ++j) {
+                w[j] = std::max(w[j], 0.0f);
+                sum += w[j];
+                if (w[j] > w[big]) big = j;
+            }
+            if (sum <= 0) w = {1, 0, 0, 0}, sum = 1, big = 0;
+            float rest = 0;
+            for (int j = 0; j < 4; ++j) {
+                w[j] /= sum;
+                if (j != big) rest += w[j];
+            }
+            w[big] = 1.0f - rest;
+            for (int j = 0; j < 4; ++j) joints[v][j] = w[j] > 0 ? mesh.joints[v][j] : 0;
+            weights[v] = w;
+        }
+        vertexAttribute("JOINTS_0", joints.data(), n * 8, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                        TINYGLTF_TYPE_VEC4);
+        vertexAttribute("WEIGHTS_0", weights.data(), n * 16, kFloat, TINYGLTF_TYPE_VEC4);
+    }
+
+    // One primitive per (kind, color index): tube colors first, then organ colors.
+    std::map<std::pair<bool, uint16_t>, std::vector<uint32_t>> groups;
+    for (size_t t = 0; t < mesh.triangleCount(); ++t) {
+        auto& g = groups[{t >= options.organTriangleStart, mesh.triangleMaterial[t]}];
+        g.insert(g.end(), &mesh.indices[3 * t], &mesh.indices[3 * t + 3]);
+    }
+    tinygltf::Mesh& gm = model.meshes.emplace_back();
+    gm.name = "plant";
+    // Index 65535 is the primitive restart value, so 16-bit indices need fewer vertices.
+    const bool shortIndices = n < 65535;
+    for (auto& [key, idx] : groups) {
+        ExportMaterial em = exportMaterial(key.second, key.first);
+        tinygltf::Material& mat = model.materials.emplace_back();
+        mat.name = em.name;
+        mat.pbrMetallicRoughness.baseColorFactor = {em.baseColor[0], em.baseColor[1],
+                                                    em.baseColor[2], em.baseColor[3]};
+        mat.pbrMetallicRoughness.metallicFactor = em.metallic;
+        mat.pbrMetallicRoughness.roughnessFactor = em.roughness;
+        mat.doubleSided = em.doubleSided;
+        int view;
+        if (shortIndices) {
+            std::vector<uint16_t> s(idx.begin(), idx.end());
+            view = addView(model, appendAligned(buf, s.data(), s.size() * 2), s.size() * 2,
+                           kElements);
+        } else {
+            view = addView(model, appendAligned(buf, idx.data(), idx.size() * 4), idx.size() * 4,
+                           kElements);
+        }
+        tinygltf::Primitive prim;
+        prim.attributes = attributes;
+        prim.indices = addAccessor(model, view,
+                                   shortIndices ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT
+                                                : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
+                                   TINYGLTF_TYPE_SCALAR, idx.size());
+        prim.material = static_cast<int>(model.materials.size() - 1);
+        prim.mode = TINYGLTF_MODE_TRIANGLES;
+        gm.primitives.push_back(std::move(prim));
+    }
+
+    // Bone nodes 0..bones-1 in skeleton order, then the mesh node.
+    tinygltf::Scene& scene = model.scenes.emplace_back();
+    for (size_t b = 0; b < bones; ++b) {
+        tinygltf::Node node;
+        node.name = fmt::format("bone_{}", b);
+        decompose(sk.restLocal[b], node);
+        model.nodes.push_back(std::move(node));
+    }
+    for (size_t b = 0; b < bones; ++b) {
+        const int32_t p = sk.parent[b];
+        if (p >= 0 && static_cast<size_t>(p) < b) model.nodes[p].children.push_back(int(b));
+        else if (p < 0) scene.nodes.push_back(int(b));
+        else return {error(path, fmt::format("bone {} has parent {}, which does not precede it",
+                                             b, p))};
+    }
+    tinygltf::Node meshNode;
+    meshNode.name = "plant";
+    meshNode.mesh = 0;
+    if (bones > 0) {
+        std::vector<float> ibm(16 * bones);
+        for (size_t b = 0; b < bones; ++b) {
+            std::copy(sk.inverseBind[b].m.begin(), sk.inverseBind[b].m.end(), &ibm[16 * b]);
+            // Exactly affine, as the validator requires of inverse bind matrices.
+            ibm[16 * b + 3] = ibm[16 * b + 7] = ibm[16 * b + 11] = 0;
+            ibm[16 * b + 15] = 1;
+        }
+        int view = addView(model, appendAligned(buf, ibm.data(), ibm.size() * 4), ibm.size() * 4,
+                           0);
+        tinygltf::Skin skin;
+        skin.name = "skeleton";
+        skin.inverseBindMatrices =
+            addAccessor(model, view, kFloat, TINYGLTF_TYPE_MAT4, bones);
+        for (size_t b = 0; b < bones; ++b) skin.joints.push_back(int(b));
+        if (scene.nodes.size() == 1) skin.skeleton = scene.nodes[0];
+        model.skins.push_back(std::move(skin));
+        meshNode.skin = 0;
+    }
+    model.nodes.push_back(std::move(meshNode));
+    scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
+    model.defaultScene = 0;
+    while (buf.size() % 4 != 0) buf.push_back(0);
+
+    // Write under temporary names, then rename: the .bin before the .gltf that names it.
+    std::error_code ec;
+    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    if (!fs::is_directory(dir, ec))
+        return {error(path, fmt::format("the directory {} does not exist", dir.string()))};
+    const std::string name = path.filename().string();
+    tinygltf::TinyGLTF writer;
+    if (binary) {
+        const fs::path tmp = tempName(dir, name);
+        bool ok = writer.WriteGltfSceneToFile(&model, tmp.string(), false, false, false, true);
+        if (!ok || !fs::is_regular_file(tmp, ec) || fs::file_size(tmp, ec) < buf.size()) {
+            fs::remove(tmp, ec);
+            return {error(path, "cannot write the file")};
+        }
+        fs::rename(tmp, path, ec);
+        if (ec) {
+            fs::remove(tmp, ec);
+            return {error(path, fmt::format("cannot rename the file into place: {}",
+                                            ec.message()))};
+        }
+        return {};
+    }
+    // .gltf: tinygltf writes the .bin next to the JSON under the buffer's uri, so both are
+    // written into a temporary directory inside the target directory and moved out.
+    const fs::path tmpDir = tempName(dir, name);
+    fs::create_directory(tmpDir, ec);
+    if (ec) return {error(path, fmt::format("cannot create {}: {}", tmpDir.string(), ec.message()))};
+    const std::string binName = path.stem().string() + ".bin";
+    model.buffers[0].uri = binName;
+    bool ok = writer.WriteGltfSceneToFile(&model, (tmpDir / name).string(), false, false, true,
+                                          false);
+    auto cleanup = [&] { fs::remove_all(tmpDir, ec); };
+    if (!ok || !fs::is_regular_file(tmpDir / name, ec) ||
+        fs::file_size(tmpDir / binName, ec) != buf.size()) {
+        cleanup();
+        return {error(path, "cannot write the file")};
+    }
+    fs::rename(tmpDir / binName, dir / binName, ec);
+    if (!ec) fs::rename(tmpDir / name, path, ec);
+    if (ec) {
+        cleanup();
+        return {error(path, fmt::format("cannot rename the file into place: {}", ec.message()))};
+    }
+    cleanup();
+    return {};
+}
+
+}  // namespace sylva::turtle

@@ -1,0 +1,61 @@
+#pragma once
+/// Export of a plant's skinned mesh as glTF 2.0 (binary .glb or .gltf with its .bin).
+///
+/// The file holds one skinned mesh (one primitive per material, sharing POSITION, NORMAL,
+/// TEXCOORD_0, JOINTS_0 and WEIGHTS_0), one node per bone with the bone's rest transform
+/// relative to its parent, a skin with the inverse bind matrices, and PBR metallic-roughness
+/// materials: bark for tube triangles and leaf for organ triangles, one of each kind per color
+/// index used. The mesh node is a root of the scene (glTF skins ignore the mesh node's own
+/// transform). Files are written to temporary names in the target directory and renamed when
+/// complete, so a failure never leaves a partial file under the target name.
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lsystem/diagnostic.h"
+#include "turtle/plant.h"
+
+namespace sylva::turtle {
+
+/// What a triangle's material index means for export.
+struct MeshExportOptions {
+    /// Triangles from this index on are organs (leaf materials); earlier ones are tubes
+    /// (bark materials). The default treats every triangle as a tube.
+    size_t organTriangleStart = std::numeric_limits<size_t>::max();
+    /// glTF only: binary (.glb) or JSON + .bin (.gltf); unset: chosen by the extension.
+    std::optional<bool> binary;
+};
+
+/// A PBR metallic-roughness material as exported.
+struct ExportMaterial {
+    std::string name;                 ///< "bark_3", "leaf_0"
+    std::array<float, 4> baseColor;   ///< linear RGBA
+    float metallic = 0;               ///< 0: dielectric
+    float roughness = 1;              ///< 0..1
+    bool doubleSided = false;         ///< off: organs are built with their own back side
+};
+
+/// The material exported for color index `colorIndex` on tubes (`organ` false) or organs.
+/// Colors cycle through a small palette of barks and greens.
+ExportMaterial exportMaterial(uint16_t colorIndex, bool organ);
+
+/// Appends `src`'s vertices and triangles to `dst` (indices offset by dst's vertex count).
+void appendMesh(SkinnedMesh& dst, const SkinnedMesh& src);
+
+/// Checks the mesh's arrays against each other and the skeleton (sizes, index ranges, joint
+/// indices below the bone count, finite positions); empty when consistent. A plant without
+/// bones exports an unskinned mesh, so its joints are not checked.
+std::vector<lsys::Diagnostic> checkExportMesh(const Plant& plant, const SkinnedMesh& mesh);
+
+/// Writes `mesh` bound to `plant`'s skeleton as glTF 2.0 at `path` (.glb: binary; .gltf:
+/// JSON with a .bin of the same stem beside it). Returns the errors; empty on success.
+std::vector<lsys::Diagnostic> writeGltf(const std::filesystem::path& path, const Plant& plant,
+                                        const SkinnedMesh& mesh,
+                                        const MeshExportOptions& options = {});
+
+}  // namespace sylva::turtle
