@@ -41,8 +41,10 @@ double blend(double h, double x) {
 struct Ring {
     dvec3 centre, tangent;
     double radius = 0, arc = 0;
-    int bone = 0;       // position in the chain of the bone the ring lies on
-    double offset = 0;  // distance from that bone's base
+    int bone = 0;        // position in the chain of the bone the ring lies on
+    double offset = 0;   // distance from that bone's base
+    dvec3 bend{0};       // at a joint: the unit direction the axis turns toward
+    double stretch = 1;  // and the miter factor along it
 };
 
 }  // namespace
@@ -119,6 +121,14 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
                     const dvec3 tip = base(i - 1) + length(i - 1) * dir(i - 1);
                     r.centre = 0.5 * (tip + base(i));
                     r.tangent = normalizeOr(dir(i - 1) + dir(i), dir(i));
+                    // Miter: the ring lies in the bisector plane, where a tube of radius r
+                    // is an ellipse 1/cos(half the turn) wide along the turn.
+                    const double halfCos = 0.5 * glm::length(dir(i - 1) + dir(i));
+                    if (halfCos < 1 - 1e-12 && options.miterLimit > 1) {
+                        r.bend = normalizeOr(dir(i) - dir(i - 1), dvec3(0));
+                        r.stretch =
+                            std::min(double(options.miterLimit), 1 / std::max(halfCos, 1e-6));
+                    }
                     r.radius = radius(0.5 * (sk.radiusTip[chain[i - 1]] + sk.radiusBase[chain[i]]));
                 }
                 rings.push_back(r);
@@ -192,7 +202,9 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
             }
 
             for (int j = 0; j < k; ++j) {
-                const dvec3 p = r.centre + r.radius * (cosTable[j] * ref + sinTable[j] * side);
+                dvec3 o = r.radius * (cosTable[j] * ref + sinTable[j] * side);
+                o += (r.stretch - 1) * glm::dot(o, r.bend) * r.bend;
+                const dvec3 p = r.centre + o;
                 cage.positions.push_back(toVec3(p));
                 cage.uvs.push_back({float(j) / k, float(r.arc)});
                 cage.joints.push_back(joints);

@@ -24,6 +24,10 @@ struct TubeOptions {
     float tipCapHeight = 0.5f;
     float baseCapHeight = 0.0f;  ///< the same for the base cap (below the first ring)
     float minRadius = 1e-4f;     ///< radii are clamped up to this so no ring collapses
+    /// A joint ring lies in the plane bisecting the two bones; it is stretched along the turn by
+    /// 1/cos(half the turn angle), so the tube keeps its thickness through the bend (a miter),
+    /// by at most this factor (2: turns up to 120 degrees are exact; 1: no miter).
+    float miterLimit = 2.0f;
 };
 
 /// Builds the tube cage of a plant (uses Skeleton::restWorld, length, radiusBase/Tip, order,
@@ -40,7 +44,8 @@ struct TubeOptions {
 ///
 /// Frames: a rotation-minimising frame by the double reflection method (Wang, Juttler, Zheng
 /// and Liu 2008, "Computation of rotation minimizing frames", ACM TOG 27(1), section 4),
-/// started from the first bone's local X axis; tangents at joints bisect the two bones.
+/// started from the first bone's local X axis; tangents at joints bisect the two bones
+/// (and joint rings are mitered, see TubeOptions::miterLimit).
 ///
 /// Faces: quads on the sides wound outward; each cap is a fan of quads (centre, r[2m],
 /// r[2m+1], r[2m+2]) plus one triangle when k is odd, so the cage is all quads for even k and

@@ -292,8 +292,15 @@ TEST(Tubes, HelixFramesDoNotTwist) {
         dvec3 centre(0);
         for (int j = 0; j < 8; ++j) centre += d3(cage.positions[m * 8 + j]) / 8.0;
         EXPECT_NEAR(glm::length(centre - helix(t)), 0, 1e-5);
-        const dvec3 f = d3(cage.positions[m * 8]) - centre;
-        const double angle = std::atan2(glm::dot(f, B), glm::dot(f, N));
+        // The ring's angle: the circular mean over its vertices of their angle less 2 pi j/k
+        // (joint rings are mitered, stretched along the turn; the mean cancels that).
+        double sx = 0, sy = 0;
+        for (int j = 0; j < 8; ++j) {
+            const dvec3 f = d3(cage.positions[m * 8 + j]) - centre;
+            const double a = std::atan2(glm::dot(f, B), glm::dot(f, N)) - 2 * M_PI * j / 8;
+            sx += std::cos(a), sy += std::sin(a);
+        }
+        const double angle = std::atan2(sy, sx);
         if (m == 0) first = angle;
         // Deviation from the exact frame, wrapped to (-pi, pi].
         const double dev = std::remainder(angle - (first - tau * m * ds), 2 * M_PI);
@@ -420,6 +427,35 @@ TEST(Tubes, VertexBoundToOneBoneMovesRigidlyWithIt) {
                                              skinVertex(cage, rigid[b], world, sk));
             EXPECT_NEAR(after, before, 1e-5);
         }
+}
+
+TEST(Tubes, JointRingsAreMiteredToKeepTheThickness) {
+    // F+F at 90 degrees with radius 0.2: every vertex of the joint ring (in the bisector plane)
+    // is 0.2 from both bones' axis lines, as on a mitered elbow; without the miter the vertices
+    // along the turn are only 0.2 cos 45 = 0.141 from them.
+    Plant plant;
+    addBone(plant, -1, dvec3(0, 0, 0), dvec3(0, 1, 0), 0.2, 0.2, 0);
+    addBone(plant, 0, dvec3(0, 1, 0), dvec3(-1, 1, 0), 0.2, 0.2, 0);
+    auto distanceToLine = [](dvec3 p, dvec3 a, dvec3 d) {
+        const dvec3 q = p - a;
+        return glm::length(q - glm::dot(q, d) * d);
+    };
+    TubeOptions o;
+    o.sides = 16;
+    const Cage mitered = buildTubes(plant, o);
+    expectClosedManifold(mitered);
+    for (int j = 0; j < 16; ++j) {
+        const dvec3 p = d3(mitered.positions[16 + j]);
+        EXPECT_NEAR(distanceToLine(p, dvec3(0, 0, 0), dvec3(0, 1, 0)), 0.2, 1e-6) << j;
+        EXPECT_NEAR(distanceToLine(p, dvec3(0, 1, 0), dvec3(-1, 0, 0)), 0.2, 1e-6) << j;
+    }
+    o.miterLimit = 1;
+    const Cage plain = buildTubes(plant, o);
+    double nearest = 1;
+    for (int j = 0; j < 16; ++j)
+        nearest = std::min(nearest,
+                           distanceToLine(d3(plain.positions[16 + j]), dvec3(0), dvec3(0, 1, 0)));
+    EXPECT_NEAR(nearest, 0.2 * std::sqrt(0.5), 1e-6);
 }
 
 TEST(Tubes, BonesPast16BitJointsFollowTheirNearestAncestorInRange) {
