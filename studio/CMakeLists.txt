@@ -3,6 +3,7 @@ find_package(CLI11 REQUIRED)
 add_executable(sylva
     main.cpp
     expand_command.cpp
+    mesh_command.cpp
     memory.cpp
 )
-target_link_libraries(sylva PRIVATE sylva_lsystem CLI11::CLI11 fmt::fmt)
+target_link_libraries(sylva PRIVATE sylva_lsystem sylva_turtle CLI11::CLI11 fmt::fmt)

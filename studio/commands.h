@@ -12,5 +12,7 @@ inline constexpr int kExitInput = 2;    ///< bad input: grammar errors, bad opti
 
 /// Registers `sylva expand` on `app`; `run` is set to the function that executes it.
 void addExpandCommand(CLI::App& app, std::function<int()>& run);
+/// Registers `sylva mesh` on `app`; `run` is set to the function that executes it.
+void addMeshCommand(CLI::App& app, std::function<int()>& run);
 
 }  // namespace sylva::studio
