@@ -123,9 +123,7 @@ void BM_ApplyStencils(benchmark::State& state) {
     state.counters["refined_vertices"] = double(out.size());
     state.counters["stencil_entries_per_vertex"] =
         double(r.value->stencilEntryCount()) / double(out.size());
-    state.counters["ms_per_frame"] = benchmark::Counter(
-        double(state.iterations()) / 1e3,
-        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    // Time per iteration is the time per frame (the cage posed, the stencils applied).
 }
 BENCHMARK(BM_ApplyStencils)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
 
