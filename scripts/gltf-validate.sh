@@ -4,7 +4,7 @@
 # The validator (npm package gltf-validator, a pinned version) is installed on first use
 # into $SYLVA_GLTF_VALIDATOR_PREFIX (default: build/tools/gltf-validator in the repository)
 # and reused afterwards. Exit status: 0 valid, 1 errors or warnings, 77 when the validator
-# cannot be installed (no node or npm, or no registry): the tests report that as skipped.
+# cannot be installed (no node or npm, or no registry): the test reports that as a failure.
 set -euo pipefail
 
 version=2.0.0-dev.3.10

@@ -264,7 +264,9 @@ TEST(GltfValidator, SampleFilesHaveNoErrorsAndNoWarnings) {
                             (dir.path / "bare.glb").string() + "'";
     const int status = std::system(cmd.c_str());
     ASSERT_TRUE(WIFEXITED(status)) << cmd;
-    if (WEXITSTATUS(status) == 77) GTEST_SKIP() << "the glTF validator is not available";
+    // A validator that cannot be installed is a failure, not a skip: scripts/setup.sh installs
+    // node and npm, and a test that did not check anything must not count as passing.
+    ASSERT_NE(WEXITSTATUS(status), 77) << "the glTF validator could not be installed: " << cmd;
     EXPECT_EQ(WEXITSTATUS(status), 0) << cmd;
 }
 
