@@ -126,6 +126,7 @@ struct TurtleDefaults {
     std::optional<double> angleIncrement;      ///< degrees (`angle factor: y` sets 360/y)
     std::optional<double> initialLineWidth;
     std::optional<double> lineWidthIncrement;
+    std::optional<double> lineWidthScale;      ///< Sylva: world units per width unit (1)
     std::optional<double> initialColor;
     std::optional<double> colorIncrement;
     std::optional<double> initialScale;

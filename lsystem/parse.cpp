@@ -31,7 +31,7 @@ struct Keyword {
     enum Id {
         Lsystem, Seed, DerivationLength, Axiom, Ignore, Consider, Module, Define, Start,
         StartEach, EndEach, End, Endlsystem, Ring, Decomposition, Homomorphism, MaximumDepth,
-        AngleIncrement, AngleFactor, InitialLineWidth, LineWidthIncrement, InitialColor,
+        AngleIncrement, AngleFactor, InitialLineWidth, LineWidthIncrement, LineWidthScale, InitialColor,
         ColorIncrement, InitialScale, ScaleMultiplier, TropismDirection, Elasticity
     } id;
     bool colon;  // followed by ':' and a value
@@ -59,6 +59,7 @@ constexpr Keyword kKeywords[] = {
     {"angle factor", Keyword::AngleFactor, true},
     {"initial line width", Keyword::InitialLineWidth, true},
     {"line width increment", Keyword::LineWidthIncrement, true},
+    {"line width scale", Keyword::LineWidthScale, true},
     {"initial color", Keyword::InitialColor, true},
     {"color increment", Keyword::ColorIncrement, true},
     {"initial scale", Keyword::InitialScale, true},
@@ -660,6 +661,13 @@ private:
                 break;
             case Keyword::LineWidthIncrement:
                 turtleValue(v, ve, g_.turtle.lineWidthIncrement);
+                break;
+            case Keyword::LineWidthScale:
+                turtleValue(v, ve, g_.turtle.lineWidthScale);
+                if (g_.turtle.lineWidthScale && !(*g_.turtle.lineWidthScale > 0)) {
+                    error(v, "the line width scale must be a positive number");
+                    g_.turtle.lineWidthScale.reset();
+                }
                 break;
             case Keyword::InitialColor:
                 turtleValue(v, firstWord(v, ve), g_.turtle.initialColor);

@@ -34,6 +34,7 @@ struct MeshOptions {
     int sides = 8;
     bool stats = false;
     uint64_t maxTriangles = 20'000'000;
+    std::optional<double> widthScale;
 };
 
 void printDiagnostics(const std::vector<lsys::Diagnostic>& ds) {
@@ -80,7 +81,9 @@ int runMesh(const MeshOptions& o) {
     lsys::DeriveOptions opt;
     opt.steps = o.steps;
     opt.seed = o.seed;
-    opt.queryHook = turtle::makeQueryHook(g);
+    turtle::InterpretOptions interpretOptions;
+    interpretOptions.lineWidthScale = o.widthScale;
+    opt.queryHook = turtle::makeQueryHook(g, interpretOptions);
     // Stay well inside what the machine has (the mesh needs room after the string).
     opt.maxBytes = availableMemoryBytes() / 10 * 4;
     lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(g, opt);
@@ -106,7 +109,7 @@ int runMesh(const MeshOptions& o) {
     }
     lap("derive");
 
-    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, g);
+    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, g, interpretOptions);
     if (!plant.ok()) {
         for (lsys::Diagnostic& e : plant.diagnostics)
             if (e.file.empty()) e.file = o.file;
@@ -193,6 +196,10 @@ void addMeshCommand(CLI::App& app, std::function<int()>& run) {
         ->check(CLI::Range(0, turtle::kMaxSubdivisionLevel));
     cmd->add_option("--sides", o->sides, "Vertices around each tube ring")
         ->check(CLI::Range(3, 64));
+    cmd->add_option("--width-scale", o->widthScale,
+                    "World units per line-width unit (overrides 'line width scale:'); for "
+                    "grammars written with cpfg pixel widths")
+        ->check(CLI::PositiveNumber);
     cmd->add_option("--max-triangles", o->maxTriangles,
                     "Stop with an error if the mesh would exceed this many triangles")
         ->check(CLI::PositiveNumber);

@@ -391,7 +391,8 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                             i, moduleName(g, s, i), ctx.maxSegments);
                     }
                     const int32_t parent = st.bone;
-                    const float r = static_cast<float>(0.5 * st.width * st.scale);
+                    const float r =
+                        static_cast<float>(0.5 * st.width * ts.lineWidthScale * st.scale);
                     Transform world = frameOf(st, base);
                     if (parent >= 0) {
                         // The next segment on the same axis fixes its parent's tip radius.
@@ -602,7 +603,7 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
             case Act::Sphere:
             case Act::Disc:
                 if constexpr (kBuild) {
-                    double d = (np ? p[0] : st.width) * st.scale;
+                    double d = (np ? p[0] : st.width * ts.lineWidthScale) * st.scale;
                     float fd = static_cast<float>(d);
                     addOrgan(a == Act::Sphere ? OrganKind::Sphere : OrganKind::Disc, st.bone,
                              frameOf(st, st.pos), Vec3{fd, fd, fd}, static_cast<uint32_t>(i), 0);
@@ -699,6 +700,7 @@ TurtleSettings resolveSettings(const lsys::Grammar& g, const InterpretOptions& o
     pick(s.angleIncrement, o.angleIncrement, t.angleIncrement);
     pick(s.initialLineWidth, o.initialLineWidth, t.initialLineWidth);
     pick(s.lineWidthIncrement, o.lineWidthIncrement, t.lineWidthIncrement);
+    pick(s.lineWidthScale, o.lineWidthScale, t.lineWidthScale);
     pick(s.initialColor, o.initialColor, t.initialColor);
     pick(s.colorIncrement, o.colorIncrement, t.colorIncrement);
     pick(s.initialScale, o.initialScale, t.initialScale);

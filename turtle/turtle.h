@@ -25,6 +25,8 @@ struct InterpretOptions {
     std::optional<double> angleIncrement;      ///< degrees, for + - & ^ \ / without parameter (45)
     std::optional<double> initialLineWidth;    ///< line width = tube diameter (1)
     std::optional<double> lineWidthIncrement;  ///< for ! and # without parameter (0)
+    std::optional<double> lineWidthScale;      ///< world units per line-width unit (1); for
+                                               ///< grammars written with cpfg pixel widths
     std::optional<double> initialColor;        ///< color / material index (128, as cpfg)
     std::optional<double> colorIncrement;      ///< for ; and , without parameter (1)
     std::optional<double> initialScale;        ///< turtle scale (1)
@@ -39,6 +41,7 @@ struct TurtleSettings {
     double angleIncrement = 45;
     double initialLineWidth = 1;
     double lineWidthIncrement = 0;
+    double lineWidthScale = 1;
     double initialColor = 128;
     double colorIncrement = 1;
     double initialScale = 1;

@@ -198,6 +198,9 @@ TEST(Parse, TurtleDefaults) {
     ASSERT_TRUE(g.turtle.tropismDirection.has_value());
     EXPECT_EQ((*g.turtle.tropismDirection)[1], -1.0);
     EXPECT_DOUBLE_EQ(*g.turtle.elasticity, 0.22);
+    Grammar w = parseOk("line width scale: 0.02\naxiom: F\n");
+    EXPECT_DOUBLE_EQ(*w.turtle.lineWidthScale, 0.02);
+    EXPECT_FALSE(parseGrammarString("line width scale: 0\naxiom: F\n").ok());
     Grammar h = parseOk("angle increment: 25.7\naxiom: F\n");
     EXPECT_DOUBLE_EQ(*h.turtle.angleIncrement, 25.7);
 }

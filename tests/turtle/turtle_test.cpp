@@ -341,6 +341,22 @@ TEST(TurtleSkeleton, RadiiFromWidths) {
     EXPECT_EQ(p.skeleton.radiusTip, (std::vector<float>{1.0f, 1.0f, 1.0f}));
 }
 
+TEST(TurtleSkeleton, LineWidthScaleTurnsWidthUnitsIntoWorldUnits) {
+    // `line width scale: s` (or InterpretOptions::lineWidthScale, which wins) multiplies every
+    // width: !(10) at scale 0.02 is a tube of diameter 0.2, radius 0.1; a sphere without a
+    // diameter takes the scaled width, one with a diameter keeps it.
+    Plant p = plantOf("!(10)F@O@O(3)", "line width scale: 0.02\n");
+    ASSERT_EQ(p.skeleton.size(), 1u);
+    EXPECT_FLOAT_EQ(p.skeleton.radiusBase[0], 0.1f);
+    ASSERT_EQ(p.organs.size(), 2u);
+    EXPECT_FLOAT_EQ(p.organs.scale[0].x, 0.2f);
+    EXPECT_FLOAT_EQ(p.organs.scale[1].x, 3.0f);
+    InterpretOptions o;
+    o.lineWidthScale = 0.5;
+    Plant q = plantOf("!(10)F", "line width scale: 0.02\n", o);
+    EXPECT_FLOAT_EQ(q.skeleton.radiusBase[0], 2.5f);
+}
+
 TEST(TurtleSkeleton, MaterialFromColor) {
     // cpfg's initial color is 128; ; and , step by the increment or set.
     Plant p = plantOf("F;F,,F;(7)F");
