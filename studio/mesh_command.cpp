@@ -117,6 +117,14 @@ int runMesh(const MeshOptions& o) {
         return kExitRuntime;
     }
     lap("interpret");
+    // glTF addresses joints with 16 bits: say so before the expensive stages, not after.
+    if ((ext == ".glb" || ext == ".gltf") && plant.value->skeleton.size() > 65536) {
+        printError(o.output,
+                   fmt::format("the plant has {} bones; glTF skins address at most 65,536 "
+                               "(write .obj, or derive fewer steps)",
+                               plant.value->skeleton.size()));
+        return kExitRuntime;
+    }
 
     turtle::TubeOptions tubeOptions;
     tubeOptions.sides = o.sides;
