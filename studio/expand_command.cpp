@@ -13,6 +13,7 @@
 #include "lsystem/parse.h"
 #include "lsystem/text.h"
 #include "studio/commands.h"
+#include "studio/grammar_input.h"
 #include "studio/memory.h"
 
 namespace sylva::studio {
@@ -31,10 +32,6 @@ struct ExpandOptions {
     std::optional<uint64_t> maxMemoryMiB;
     unsigned threads = 0;
 };
-
-void printDiagnostics(const std::vector<lsys::Diagnostic>& ds) {
-    for (const lsys::Diagnostic& d : ds) std::fputs(lsys::formatDiagnostic(d).c_str(), stderr);
-}
 
 bool writeAll(const std::string& s) {
     return std::fwrite(s.data(), 1, s.size(), stdout) == s.size();
@@ -77,21 +74,9 @@ void printStats(const lsys::Grammar& g, const lsys::Derivation& d, const lsys::L
 int runExpand(const ExpandOptions& o) {
     using Clock = std::chrono::steady_clock;
     auto t0 = Clock::now();
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(o.file, ec)) {
-        std::fputs(fmt::format("{}: error: no such grammar file\n", o.file).c_str(), stderr);
-        return kExitInput;
-    }
-    lsys::Result<lsys::Grammar> parsed = lsys::parseGrammarFile(o.file);
-    if (!parsed.ok()) {
-        printDiagnostics(parsed.diagnostics);
-        std::fputs(fmt::format("{} error{} in {}\n", parsed.diagnostics.size(),
-                               parsed.diagnostics.size() == 1 ? "" : "s", o.file)
-                       .c_str(),
-                   stderr);
-        return kExitInput;
-    }
-    const lsys::Grammar& g = *parsed.value;
+    std::optional<lsys::Grammar> grammar = loadGrammar(o.file);
+    if (!grammar) return kExitInput;
+    const lsys::Grammar& g = *grammar;
     auto t1 = Clock::now();
 
     lsys::DeriveOptions opt;

@@ -13,6 +13,7 @@
 #include "lsystem/derive.h"
 #include "lsystem/parse.h"
 #include "studio/commands.h"
+#include "studio/grammar_input.h"
 #include "studio/memory.h"
 #include "turtle/export_gltf.h"
 #include "turtle/export_obj.h"
@@ -37,14 +38,6 @@ struct MeshOptions {
     std::optional<double> widthScale;
 };
 
-void printDiagnostics(const std::vector<lsys::Diagnostic>& ds) {
-    for (const lsys::Diagnostic& d : ds) std::fputs(lsys::formatDiagnostic(d).c_str(), stderr);
-}
-
-void printError(const std::string& where, const std::string& message) {
-    std::fputs(fmt::format("{}: error: {}\n", where, message).c_str(), stderr);
-}
-
 int runMesh(const MeshOptions& o) {
     using Clock = std::chrono::steady_clock;
     std::vector<std::pair<std::string, double>> times;
@@ -61,21 +54,9 @@ int runMesh(const MeshOptions& o) {
         printError(o.output, "the output must end in .glb, .gltf or .obj");
         return kExitInput;
     }
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(o.file, ec)) {
-        printError(o.file, "no such grammar file");
-        return kExitInput;
-    }
-    lsys::Result<lsys::Grammar> parsed = lsys::parseGrammarFile(o.file);
-    if (!parsed.ok()) {
-        printDiagnostics(parsed.diagnostics);
-        std::fputs(fmt::format("{} error{} in {}\n", parsed.diagnostics.size(),
-                               parsed.diagnostics.size() == 1 ? "" : "s", o.file)
-                       .c_str(),
-                   stderr);
-        return kExitInput;
-    }
-    const lsys::Grammar& g = *parsed.value;
+    std::optional<lsys::Grammar> grammar = loadGrammar(o.file);
+    if (!grammar) return kExitInput;
+    const lsys::Grammar& g = *grammar;
     lap("parse");
 
     lsys::DeriveOptions opt;

@@ -1,0 +1,23 @@
+#pragma once
+/// Reading grammar files for the commands, and printing diagnostics: shared by every command.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lsystem/diagnostic.h"
+#include "lsystem/grammar.h"
+
+namespace sylva::studio {
+
+/// Prints each diagnostic to standard error as `file:line:col: error: message` with a caret.
+void printDiagnostics(const std::vector<lsys::Diagnostic>& diagnostics);
+
+/// Prints `where: error: message` to standard error.
+void printError(const std::string& where, const std::string& message);
+
+/// Parses the grammar file; on failure prints every error and a count, and returns nothing
+/// (the caller exits with kExitInput).
+std::optional<lsys::Grammar> loadGrammar(const std::string& file);
+
+}  // namespace sylva::studio
