@@ -2,8 +2,17 @@
 # exit code.
 add_executable(studio_tests
     expand_cli_test.cpp
+    mesh_cli_test.cpp
 )
 target_link_libraries(studio_tests PRIVATE GTest::gtest_main)
-target_compile_definitions(studio_tests PRIVATE SYLVA_BIN="$<TARGET_FILE:sylva>")
+target_compile_definitions(studio_tests PRIVATE
+    SYLVA_BIN="$<TARGET_FILE:sylva>"
+    SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples"
+    SYLVA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(studio_tests sylva)
-gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS studio)
+gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-MeshThreejs.*"
+    PROPERTIES LABELS studio)
+# The .glb written by `sylva mesh`, loaded in three.js (scripts/threejs-check.sh installs three
+# from npm on first use; a failed install fails the test).
+gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "MeshThreejs.*"
+    PROPERTIES LABELS turtle TIMEOUT 300)

@@ -1,0 +1,412 @@
+/// End-to-end tests of `sylva mesh`: the binary runs as a user would run it, in a fresh
+/// temporary directory per test, and each test checks its stdout, stderr, exit code and the
+/// files it leaves in the output directory. The MeshThreejs tests load the written .glb with
+/// three.js (scripts/threejs-check.sh); CTest labels them `turtle`, the others `studio`.
+
+#include <fcntl.h>
+#include <poll.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// What a finished process left behind.
+struct RunResult {
+    int exitCode = -1;  ///< exit status, or 128 + signal number when killed by a signal
+    std::string out;    ///< everything written to stdout
+    std::string err;    ///< everything written to stderr
+};
+
+/// Runs `program args...` with stdin from /dev/null and collects stdout and stderr apart.
+RunResult run(const std::string& program, const std::vector<std::string>& args) {
+    RunResult result;
+    int outPipe[2], errPipe[2];
+    if (pipe2(outPipe, O_CLOEXEC) != 0 || pipe2(errPipe, O_CLOEXEC) != 0) {
+        ADD_FAILURE() << "pipe2: " << std::strerror(errno);
+        return result;
+    }
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_adddup2(&actions, outPipe[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, errPipe[1], STDERR_FILENO);
+
+    std::vector<std::string> argvStrings;
+    argvStrings.push_back(program);
+    argvStrings.insert(argvStrings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argvStrings) argv.push_back(a.data());
+    argv.push_back(nullptr);
+
+    pid_t pid = -1;
+    const int spawnError =
+        posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    close(outPipe[1]);
+    close(errPipe[1]);
+    if (spawnError != 0) {
+        close(outPipe[0]);
+        close(errPipe[0]);
+        ADD_FAILURE() << "posix_spawn " << program << ": " << std::strerror(spawnError);
+        return result;
+    }
+
+    // Read both pipes together, so that a child filling one of them never blocks.
+    pollfd fds[2] = {{outPipe[0], POLLIN, 0}, {errPipe[0], POLLIN, 0}};
+    std::string* sinks[2] = {&result.out, &result.err};
+    int remaining = 2;
+    char buffer[65536];
+    while (remaining > 0) {
+        if (poll(fds, 2, -1) < 0) {
+            if (errno == EINTR) continue;
+            ADD_FAILURE() << "poll: " << std::strerror(errno);
+            break;
+        }
+        for (int i = 0; i < 2; ++i) {
+            if (fds[i].fd < 0 || fds[i].revents == 0) continue;
+            const ssize_t n = read(fds[i].fd, buffer, sizeof buffer);
+            if (n > 0) {
+                sinks[i]->append(buffer, static_cast<size_t>(n));
+            } else if (n == 0 || errno != EINTR) {
+                close(fds[i].fd);
+                fds[i].fd = -1;
+                --remaining;
+            }
+        }
+    }
+    for (pollfd& f : fds) {
+        if (f.fd >= 0) close(f.fd);
+    }
+
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (WIFEXITED(status)) {
+        result.exitCode = WEXITSTATUS(status);
+    } else if (WIFSIGNALED(status)) {
+        result.exitCode = 128 + WTERMSIG(status);
+    }
+    return result;
+}
+
+/// Runs the sylva binary under test.
+RunResult sylva(const std::vector<std::string>& args) { return run(SYLVA_BIN, args); }
+
+/// Splits text into lines; a final newline does not start another line.
+std::vector<std::string> lines(std::string_view text) {
+    std::vector<std::string> result;
+    size_t start = 0;
+    while (start < text.size()) {
+        size_t end = text.find('\n', start);
+        if (end == std::string_view::npos) end = text.size();
+        result.emplace_back(text.substr(start, end - start));
+        start = end + 1;
+    }
+    return result;
+}
+
+/// Lower-case copy, for wording checks that should not depend on capitals.
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+bool contains(const std::string& text, std::string_view part) {
+    return text.find(part) != std::string::npos;
+}
+
+std::string readFile(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+uint32_t littleEndian32(const std::string& bytes, size_t at) {
+    uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return v;
+}
+
+/// The counts `sylva mesh --stats` writes to stderr (`bones: N`, `mesh: V vertices, T
+/// triangles (...)`); empty when a line is missing.
+struct MeshStats {
+    std::optional<uint64_t> bones;
+    std::optional<uint64_t> vertices;
+    std::optional<uint64_t> triangles;
+};
+
+MeshStats parseStats(const std::string& err) {
+    MeshStats s;
+    for (const std::string& line : lines(err)) {
+        unsigned long long a = 0, b = 0;
+        if (std::sscanf(line.c_str(), "bones: %llu", &a) == 1) s.bones = a;
+        if (std::sscanf(line.c_str(), "mesh: %llu vertices, %llu triangles", &a, &b) == 2) {
+            s.vertices = a;
+            s.triangles = b;
+        }
+    }
+    return s;
+}
+
+const std::string kFig124a = std::string(SYLVA_EXAMPLES_DIR) + "/abop/fig1_24a.lsys";
+
+/// Each test gets a fresh directory for its grammar and output files, removed afterwards.
+class MeshCli : public ::testing::Test {
+protected:
+    void SetUp() override {
+        std::string pattern = (fs::temp_directory_path() / "sylva-mesh-test-XXXXXX").string();
+        ASSERT_NE(mkdtemp(pattern.data()), nullptr) << std::strerror(errno);
+        dir_ = pattern;
+    }
+    void TearDown() override {
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
+    }
+    /// Writes `text` to a file named `name` in the test's directory and returns its path.
+    std::string write(const std::string& name, const std::string& text) {
+        const fs::path path = dir_ / name;
+        std::ofstream(path, std::ios::binary) << text;
+        return path.string();
+    }
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    /// The names of every entry in the test's directory (temporary files included).
+    std::set<std::string> entries() const {
+        std::set<std::string> names;
+        for (const fs::directory_entry& e : fs::directory_iterator(dir_))
+            names.insert(e.path().filename().string());
+        return names;
+    }
+    static std::string list(const std::set<std::string>& names) {
+        std::string s;
+        for (const std::string& n : names) s += " " + n;
+        return s;
+    }
+    fs::path dir_;
+};
+
+TEST_F(MeshCli, WritesABinaryGltfWithTheMagicAndVersion2) {
+    const std::string out = path("plant.glb");
+    const RunResult r = sylva({"mesh", kFig124a, "-n", "2", "-o", out});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(r.out, "");  // nothing on stdout
+    EXPECT_EQ(r.err, "");  // and, without --stats, nothing on stderr either
+    ASSERT_TRUE(fs::is_regular_file(out));
+    const std::string bytes = readFile(out);
+    ASSERT_GE(bytes.size(), 20u);
+    EXPECT_EQ(bytes.substr(0, 4), "glTF");
+    EXPECT_EQ(littleEndian32(bytes, 4), 2u) << "glTF container version";
+    EXPECT_EQ(littleEndian32(bytes, 8), bytes.size()) << "the header's length is the file's";
+    EXPECT_EQ(bytes.substr(16, 4), "JSON") << "the first chunk is the JSON chunk";
+    // Only the file: no temporary left beside it.
+    EXPECT_EQ(entries(), std::set<std::string>{"plant.glb"}) << list(entries());
+}
+
+TEST_F(MeshCli, WritesAJsonGltfWithItsBinBeside) {
+    const std::string out = path("plant.gltf");
+    const RunResult r = sylva({"mesh", kFig124a, "-n", "2", "-o", out});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_EQ(entries(), (std::set<std::string>{"plant.bin", "plant.gltf"})) << list(entries());
+    const std::string json = readFile(out);
+    EXPECT_TRUE(contains(json, "\"plant.bin\"")) << "the .gltf names its .bin";
+    EXPECT_TRUE(contains(json, "\"2.0\"")) << "asset version 2.0";
+}
+
+TEST_F(MeshCli, ObjHasVerticesNormalsUvsAndFacesInTheCountsStatsReports) {
+    const std::string out = path("plant.obj");
+    const RunResult r = sylva({"mesh", kFig124a, "-n", "2", "-o", out, "--stats"});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_EQ(entries(), (std::set<std::string>{"plant.mtl", "plant.obj"})) << list(entries());
+
+    const MeshStats stats = parseStats(r.err);
+    ASSERT_TRUE(stats.bones && stats.vertices && stats.triangles) << "--stats wrote:\n" << r.err;
+    EXPECT_EQ(*stats.bones, 25u) << "Fig 1.24a after 2 steps draws 25 segments";
+
+    uint64_t v = 0, vn = 0, vt = 0, faces = 0, triangles = 0;
+    std::string mtllib;
+    std::set<std::string> used;
+    bool badIndex = false;
+    for (const std::string& line : lines(readFile(out))) {
+        if (line.rfind("v ", 0) == 0) ++v;
+        else if (line.rfind("vn ", 0) == 0) ++vn;
+        else if (line.rfind("vt ", 0) == 0) ++vt;
+        else if (line.rfind("mtllib ", 0) == 0) mtllib = line.substr(7);
+        else if (line.rfind("usemtl ", 0) == 0) used.insert(line.substr(7));
+        else if (line.rfind("f ", 0) == 0) {
+            ++faces;
+            std::istringstream in(line.substr(2));
+            std::string corner;
+            uint64_t corners = 0;
+            while (in >> corner) {
+                ++corners;
+                // v/vt/vn, 1-based, each naming a vertex already written.
+                const long long index = std::atoll(corner.c_str());
+                if (index < 1 || static_cast<uint64_t>(index) > v) badIndex = true;
+            }
+            EXPECT_GE(corners, 3u) << line;
+            if (corners >= 3) triangles += corners - 2;
+        }
+    }
+    EXPECT_GT(v, 0u);
+    EXPECT_GT(faces, 0u);
+    EXPECT_EQ(v, *stats.vertices) << "v lines against --stats vertices";
+    EXPECT_EQ(vn, v) << "one vn per vertex";
+    EXPECT_EQ(vt, v) << "one vt per vertex";
+    EXPECT_EQ(triangles, *stats.triangles) << "triangles of the f lines against --stats";
+    EXPECT_FALSE(badIndex) << "an f line names a vertex that does not exist";
+
+    // The .obj names its .mtl, and every material it uses is defined there.
+    EXPECT_EQ(mtllib, "plant.mtl");
+    ASSERT_FALSE(used.empty()) << "no usemtl group";
+    std::set<std::string> defined;
+    for (const std::string& line : lines(readFile(path("plant.mtl"))))
+        if (line.rfind("newmtl ", 0) == 0) defined.insert(line.substr(7));
+    for (const std::string& m : used) EXPECT_TRUE(defined.count(m)) << m << " is not in the .mtl";
+}
+
+TEST_F(MeshCli, GrammarErrorExitsWith2AndWritesNothing) {
+    const std::string file = write("typo.lsys", "derivaton length: 3\naxiom: F\nF --> FF\n");
+    const std::string out = path("plant.glb");
+    const RunResult r = sylva({"mesh", file, "-o", out});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_TRUE(contains(r.err, file + ":1:1: error:")) << r.err;
+    EXPECT_EQ(entries(), std::set<std::string>{"typo.lsys"}) << list(entries());
+}
+
+TEST_F(MeshCli, UnbalancedBracketReachedByTheTurtleExitsWith1NamingTheModule) {
+    // The axiom's and the productions' brackets must balance, but a successor with both an
+    // unmatched `]` and an unmatched `[` is accepted (docs/grammar.md): the homomorphism
+    // turns `F A` into `F ] F [`, whose `]` (module 1) closes no branch.
+    const std::string file =
+        write("unbalanced.lsys", "axiom: F A\nhomomorphism\nA --> ]F[\nendlsystem\n");
+    for (const char* name : {"plant.glb", "plant.gltf", "plant.obj"}) {
+        SCOPED_TRACE(name);
+        const RunResult r = sylva({"mesh", file, "-o", path(name)});
+        EXPECT_EQ(r.exitCode, 1) << r.err;  // docs/cli.md: a string the turtle cannot build
+        EXPECT_EQ(r.out, "");
+        EXPECT_TRUE(contains(r.err, "error:")) << r.err;
+        EXPECT_TRUE(contains(r.err, "module 1")) << "the module index: " << r.err;
+        EXPECT_TRUE(contains(r.err, "`]`")) << "the symbol: " << r.err;
+        EXPECT_TRUE(contains(lower(r.err), "unbalanced")) << r.err;
+        // Nothing in the output directory, not even a temporary.
+        EXPECT_EQ(entries(), std::set<std::string>{"unbalanced.lsys"}) << list(entries());
+    }
+}
+
+TEST_F(MeshCli, PolygonNeverClosedExitsWith1NamingTheModule) {
+    const std::string file = write("open.lsys", "axiom: F{.f.f.\nendlsystem\n");
+    const RunResult r = sylva({"mesh", file, "-o", path("plant.glb")});
+    EXPECT_EQ(r.exitCode, 1) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_TRUE(contains(r.err, "module 1")) << r.err;
+    EXPECT_TRUE(contains(r.err, "`{`")) << r.err;
+    EXPECT_EQ(entries(), std::set<std::string>{"open.lsys"}) << list(entries());
+}
+
+TEST_F(MeshCli, MaxTrianglesLimitExitsWith1AndWritesNothing) {
+    const RunResult r =
+        sylva({"mesh", kFig124a, "-n", "2", "-o", path("plant.glb"), "--max-triangles", "10"});
+    EXPECT_EQ(r.exitCode, 1) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_TRUE(contains(r.err, "10")) << r.err;
+    EXPECT_TRUE(contains(r.err, "--max-triangles")) << r.err;
+    EXPECT_TRUE(entries().empty()) << list(entries());
+}
+
+TEST_F(MeshCli, SubdivisionLevel5IsABadOptionWithExit2) {
+    const RunResult r =
+        sylva({"mesh", kFig124a, "-n", "2", "-o", path("plant.glb"), "--subdiv", "5"});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_TRUE(contains(r.err, "--subdiv")) << r.err;
+    EXPECT_TRUE(entries().empty()) << list(entries());
+}
+
+TEST_F(MeshCli, FbxOutputIsRejectedWithExit2) {
+    const RunResult r = sylva({"mesh", kFig124a, "-n", "2", "-o", path("plant.fbx")});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_TRUE(contains(r.err, "plant.fbx")) << r.err;
+    EXPECT_TRUE(contains(r.err, ".glb")) << "the message lists the formats: " << r.err;
+    EXPECT_TRUE(entries().empty()) << list(entries());
+}
+
+TEST_F(MeshCli, MissingGrammarFileExitsWith2) {
+    const RunResult r = sylva({"mesh", path("none.lsys"), "-o", path("plant.glb")});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_TRUE(contains(r.err, "none.lsys")) << r.err;
+    EXPECT_TRUE(entries().empty()) << list(entries());
+}
+
+/// Loads a .glb written by `sylva mesh` in three.js (GLTFLoader under Node) and checks the
+/// skinned mesh and skeleton against `--stats`. three is installed from npm on first use; a
+/// machine where that fails fails these tests (the script exits 77), never skips them.
+class MeshThreejs : public MeshCli {
+protected:
+    void loadInThreejs(const std::string& grammar, const std::vector<std::string>& options,
+                       uint64_t roots, uint64_t skinnedMeshes) {
+        const std::string out = path("plant.glb");
+        std::vector<std::string> args = {"mesh", grammar, "-o", out, "--stats"};
+        args.insert(args.end(), options.begin(), options.end());
+        const RunResult r = sylva(args);
+        ASSERT_EQ(r.exitCode, 0) << r.err;
+        const MeshStats stats = parseStats(r.err);
+        ASSERT_TRUE(stats.bones) << "--stats wrote:\n" << r.err;
+        const RunResult check =
+            run("/bin/bash", {std::string(SYLVA_SOURCE_DIR) + "/scripts/threejs-check.sh", out,
+                              "--bones", std::to_string(*stats.bones), "--roots",
+                              std::to_string(roots), "--skinned-meshes",
+                              std::to_string(skinnedMeshes)});
+        EXPECT_EQ(check.exitCode, 0)
+            << (check.exitCode == 77 ? "three.js could not be installed\n" : "") << check.out
+            << check.err;
+        std::fputs(check.out.c_str(), stdout);
+    }
+};
+
+TEST_F(MeshThreejs, Fig124aLoadsAsOneSkinnedMeshOnItsSkeleton) {
+    loadInThreejs(kFig124a, {"-n", "2"}, 1, 1);
+}
+
+TEST_F(MeshThreejs, AJumpStartsASecondRootBone) {
+    // Segments drawn after an `f` jump start a new root: 5 bones, 2 roots.
+    loadInThreejs(write("roots.lsys", "axiom: F[+F]F f F F\nendlsystem\n"), {}, 2, 1);
+}
+
+TEST_F(MeshThreejs, TwoMaterialsAreTwoSkinnedMeshesOnOneSkeleton) {
+    // A second color on the branch and a square leaf polygon (bark of two colors, one leaf
+    // material): three makes one SkinnedMesh per glTF primitive, all on the one skeleton.
+    loadInThreejs(
+        write("colors.lsys", "axiom: F[+F;F]F{.+(90)f.+(90)f.+(90)f.}\nendlsystem\n"),
+        {"--subdiv", "1"}, 1, 3);
+}
+
+}  // namespace
