@@ -2,6 +2,7 @@
 /// issue 2, section 7 names (ABOP Figs 1.24a, 2.6 and 1.31a). See bench/README.md.
 
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cstdint>
@@ -97,6 +98,7 @@ struct Figure {
     double modulesPerSecond = 0;
     double seconds = 0;              ///< mean time of the measured region
     double modulesPerCpuSecond = 0;  ///< per CPU second of the calling thread
+    double modulesPerUserSecond = 0; ///< per user-mode CPU second (no kernel page zeroing)
     size_t modules = 0;
     double bytesPerModule = 0;
     double memoryVsTarget = 0;  ///< bytesUsed / (8 * modules + 8 * params); <= 1 meets it
@@ -113,6 +115,14 @@ double threadCpuSeconds() {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/// User-mode CPU time of the calling thread: the step's own work, without the kernel's
+/// page faults and zeroing of fresh memory, which dominate and vary wildly on this VM.
+double threadUserSeconds() {
+    rusage ru{};
+    getrusage(RUSAGE_THREAD, &ru);
+    return static_cast<double>(ru.ru_utime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_utime.tv_usec);
 }
 
 std::string describe(const std::vector<Diagnostic>& ds) {
@@ -188,6 +198,7 @@ void benchLastStep(benchmark::State& state, const char* name, const char* text, 
     size_t produced = 0;
     double seconds = 0;
     double cpuSeconds = 0;
+    double userSeconds = 0;
     int64_t runs = 0;
     for (auto _ : state) {
         state.PauseTiming();
@@ -195,10 +206,12 @@ void benchLastStep(benchmark::State& state, const char* name, const char* text, 
         work.emplace(*prefix);
         state.ResumeTiming();
         double c0 = threadCpuSeconds();
+        double u0 = threadUserSeconds();
         auto t0 = std::chrono::steady_clock::now();
         std::vector<Diagnostic> e = work->step();
         auto t1 = std::chrono::steady_clock::now();
         double c1 = threadCpuSeconds();
+        double u1 = threadUserSeconds();
         if (!e.empty()) {
             error = "step " + std::to_string(stepsBefore + 1) + " failed:\n" + describe(e);
             state.SkipWithError(error.c_str());
@@ -214,6 +227,7 @@ void benchLastStep(benchmark::State& state, const char* name, const char* text, 
         produced += n;
         seconds += std::chrono::duration<double>(t1 - t0).count();
         cpuSeconds += c1 - c0;
+        userSeconds += u1 - u0;
         ++runs;
     }
     if (runs == 0) return;
@@ -224,6 +238,7 @@ void benchLastStep(benchmark::State& state, const char* name, const char* text, 
     fig.seconds = seconds / static_cast<double>(runs);
     fig.modulesPerSecond = static_cast<double>(produced) / seconds;
     fig.modulesPerCpuSecond = static_cast<double>(produced) / cpuSeconds;
+    fig.modulesPerUserSecond = userSeconds > 0 ? static_cast<double>(produced) / userSeconds : 0;
     state.counters["in_modules"] = static_cast<double>(prefix->string().size());
     setMemoryCounters(state, s, fig);
     figures()[std::string(name) + "/threads:" + std::to_string(threads)] = fig;
@@ -346,14 +361,17 @@ void printSummary() {
     const auto& f = figures();
     if (f.empty()) return;
     std::printf("\nSummary (modules produced per second of wall time; target on one core)\n");
-    std::printf("%-30s %12s %9s %9s %9s %9s %7s %8s %9s\n", "benchmark", "modules", "1 thread",
-                "1t/cpu-s", "2 threads", "target", "2t/1t", "B/module", "mem/tgt");
+    std::printf("%-30s %12s %9s %9s %9s %9s %9s %7s %8s %9s\n", "benchmark", "modules",
+                "1 thread", "1t/cpu-s", "1t/user-s", "2 threads", "target", "2t/1t", "B/module",
+                "mem/tgt");
     for (const Row& r : rows) {
         auto one = f.find(std::string(r.name) + "/threads:1");
         auto two = f.find(std::string(r.name) + "/threads:2");
         if (one == f.end() && two == f.end()) continue;
         const Figure& any = one != f.end() ? one->second : two->second;
-        char m1[16] = "-", c1[16] = "-", m2[16] = "-";
+        char m1[16] = "-", c1[16] = "-", u1[16] = "-", m2[16] = "-";
+        if (one != f.end())
+            std::snprintf(u1, sizeof u1, "%.1fM", one->second.modulesPerUserSecond / 1e6);
         if (one != f.end())
             std::snprintf(m1, sizeof m1, "%.1fM", one->second.modulesPerSecond / 1e6);
         if (one != f.end())
@@ -364,8 +382,9 @@ void printSummary() {
         if (one != f.end() && two != f.end())
             std::snprintf(ratio, sizeof ratio, "%.2f",
                           two->second.modulesPerSecond / one->second.modulesPerSecond);
-        std::printf("%-30s %12zu %9s %9s %9s %8.0fM %7s %8.2f %9.3f\n", r.name, any.modules, m1, c1,
-                    m2, r.target / 1e6, ratio, any.bytesPerModule, any.memoryVsTarget);
+        std::printf("%-30s %12zu %9s %9s %9s %9s %8.0fM %7s %8.2f %9.3f\n", r.name, any.modules,
+                    m1, c1, u1, m2, r.target / 1e6, ratio, any.bytesPerModule,
+                    any.memoryVsTarget);
     }
     auto text = f.find("BM_Bracketed_Text");
     if (text != f.end())
@@ -373,6 +392,8 @@ void printSummary() {
                     "BM_Bracketed_Text", text->second.modules, text->second.modulesPerSecond / 1e6,
                     text->second.seconds);
     std::printf("1t/cpu-s = threads:1 modules per CPU second of the thread that ran the step\n");
+    std::printf("1t/user-s = the same per user-mode CPU second: without the kernel zeroing the\n"
+                "            fresh pages of the output, the part of the step that is Sylva's code\n");
     std::printf("mem/tgt = bytesUsed / (8 * modules + 8 * params); at most 1 meets the target\n");
 }
 
