@@ -35,24 +35,8 @@ using sylva::testing::RunResult;
 RunResult sylva(const std::vector<std::string>& args) { return run(SYLVA_BIN, args); }
 
 /// Each test gets a fresh directory for its grammar files, removed afterwards.
-class ExpandCli : public ::testing::Test {
+class ExpandCli : public sylva::testing::TempDirTest {
 protected:
-    void SetUp() override {
-        std::string pattern = (fs::temp_directory_path() / "sylva-cli-test-XXXXXX").string();
-        ASSERT_NE(mkdtemp(pattern.data()), nullptr) << std::strerror(errno);
-        dir_ = pattern;
-    }
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
-    /// Writes `text` to a file named `name` in the test's directory and returns its path.
-    std::string write(const std::string& name, const std::string& text) {
-        const fs::path path = dir_ / name;
-        std::ofstream(path, std::ios::binary) << text;
-        return path.string();
-    }
-    fs::path dir_;
 };
 
 TEST_F(ExpandCli, PrintsTheDerivedStringAsText) {

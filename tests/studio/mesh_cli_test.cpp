@@ -82,23 +82,8 @@ MeshStats parseStats(const std::string& err) {
 const std::string kFig124a = std::string(SYLVA_EXAMPLES_DIR) + "/abop/fig1_24a.lsys";
 
 /// Each test gets a fresh directory for its grammar and output files, removed afterwards.
-class MeshCli : public ::testing::Test {
+class MeshCli : public sylva::testing::TempDirTest {
 protected:
-    void SetUp() override {
-        std::string pattern = (fs::temp_directory_path() / "sylva-mesh-test-XXXXXX").string();
-        ASSERT_NE(mkdtemp(pattern.data()), nullptr) << std::strerror(errno);
-        dir_ = pattern;
-    }
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(dir_, ec);
-    }
-    /// Writes `text` to a file named `name` in the test's directory and returns its path.
-    std::string write(const std::string& name, const std::string& text) {
-        const fs::path path = dir_ / name;
-        std::ofstream(path, std::ios::binary) << text;
-        return path.string();
-    }
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
     /// The names of every entry in the test's directory (temporary files included).
     std::set<std::string> entries() const {
@@ -112,7 +97,6 @@ protected:
         for (const std::string& n : names) s += " " + n;
         return s;
     }
-    fs::path dir_;
 };
 
 TEST_F(MeshCli, WritesABinaryGltfWithTheMagicAndVersion2) {

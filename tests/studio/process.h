@@ -14,7 +14,12 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <filesystem>
+#include <fstream>
+#include <system_error>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 extern char** environ;
 
@@ -118,5 +123,27 @@ inline std::string lower(std::string s) {
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     return s;
 }
+
+/// A test with a fresh temporary directory of its own, removed afterwards.
+class TempDirTest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        std::string pattern =
+            (std::filesystem::temp_directory_path() / "sylva-test-XXXXXX").string();
+        ASSERT_NE(mkdtemp(pattern.data()), nullptr) << std::strerror(errno);
+        dir_ = pattern;
+    }
+    void TearDown() override {
+        std::error_code ec;
+        std::filesystem::remove_all(dir_, ec);
+    }
+    /// Writes `text` to a file named `name` in the test's directory and returns its path.
+    std::string write(const std::string& name, const std::string& text) {
+        const std::filesystem::path path = dir_ / name;
+        std::ofstream(path, std::ios::binary) << text;
+        return path.string();
+    }
+    std::filesystem::path dir_;
+};
 
 }  // namespace sylva::testing
