@@ -35,9 +35,7 @@ using sylva::testing::RunResult;
 RunResult sylva(const std::vector<std::string>& args) { return run(SYLVA_BIN, args); }
 
 /// Each test gets a fresh directory for its grammar files, removed afterwards.
-class ExpandCli : public sylva::testing::TempDirTest {
-protected:
-};
+class ExpandCli : public sylva::testing::TempDirTest {};
 
 TEST_F(ExpandCli, PrintsTheDerivedStringAsText) {
     const std::string file =
