@@ -266,63 +266,48 @@ public:
         }
     }
 
-    void equality() {
-        comparison();
+    // The left-associative binary levels, loosest first: each parses the next tighter level
+    // and folds its operators left to right.
+    struct BinaryOp {
+        std::string_view token;
+        Op op;
+    };
+    template <size_t N>
+    void binaryLevel(const BinaryOp (&ops)[N], void (CodeGen::*next)()) {
+        (this->*next)();
         for (;;) {
-            if (lex_.is("==")) {
-                size_t p = lex_.next().pos;
-                comparison();
-                emit(Op::Eq, 0, 0, p);
-            } else if (lex_.is("!=")) {
-                size_t p = lex_.next().pos;
-                comparison();
-                emit(Op::Ne, 0, 0, p);
-            } else {
-                return;
-            }
+            const BinaryOp* hit = nullptr;
+            for (const BinaryOp& b : ops)
+                if (lex_.is(b.token)) {
+                    hit = &b;
+                    break;
+                }
+            if (hit == nullptr) return;
+            size_t p = lex_.next().pos;
+            (this->*next)();
+            emit(hit->op, 0, 0, p);
         }
+    }
+
+    void equality() {
+        static constexpr BinaryOp kOps[] = {{"==", Op::Eq}, {"!=", Op::Ne}};
+        binaryLevel(kOps, &CodeGen::comparison);
     }
 
     void comparison() {
-        additive();
-        for (;;) {
-            Op op;
-            if (lex_.is("<")) op = Op::Lt;
-            else if (lex_.is("<=")) op = Op::Le;
-            else if (lex_.is(">")) op = Op::Gt;
-            else if (lex_.is(">=")) op = Op::Ge;
-            else return;
-            size_t p = lex_.next().pos;
-            additive();
-            emit(op, 0, 0, p);
-        }
+        static constexpr BinaryOp kOps[] = {
+            {"<", Op::Lt}, {"<=", Op::Le}, {">", Op::Gt}, {">=", Op::Ge}};
+        binaryLevel(kOps, &CodeGen::additive);
     }
 
     void additive() {
-        multiplicative();
-        for (;;) {
-            Op op;
-            if (lex_.is("+")) op = Op::Add;
-            else if (lex_.is("-")) op = Op::Sub;
-            else return;
-            size_t p = lex_.next().pos;
-            multiplicative();
-            emit(op, 0, 0, p);
-        }
+        static constexpr BinaryOp kOps[] = {{"+", Op::Add}, {"-", Op::Sub}};
+        binaryLevel(kOps, &CodeGen::multiplicative);
     }
 
     void multiplicative() {
-        unary();
-        for (;;) {
-            Op op;
-            if (lex_.is("*")) op = Op::Mul;
-            else if (lex_.is("/")) op = Op::Div;
-            else if (lex_.is("%")) op = Op::Mod;
-            else return;
-            size_t p = lex_.next().pos;
-            unary();
-            emit(op, 0, 0, p);
-        }
+        static constexpr BinaryOp kOps[] = {{"*", Op::Mul}, {"/", Op::Div}, {"%", Op::Mod}};
+        binaryLevel(kOps, &CodeGen::unary);
     }
 
     // unary := ('-' | '+' | '!') unary | power. Unary minus binds looser than '^' on its
