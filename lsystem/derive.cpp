@@ -221,12 +221,10 @@ private:
         if (!reserve(1, pe - pb)) return;
         symOut_[o_] = in.sym[i];
         psOut_[o_] = static_cast<uint32_t>(t_.paramBase + po_);
-        if (orgOut_) orgOut_[o_] = origin(i);
+        if (orgOut_) orgOut_[o_] = static_cast<uint32_t>(i);
         for (uint32_t k = pb; k < pe; ++k) parOut_[po_++] = in.params[k];
         ++o_;
     }
-
-    uint32_t origin(size_t i) const { return static_cast<uint32_t>(i); }
 
     // Copies the successor template, then fills the parameters that need evaluation.
     void emit(const Production& p, size_t i, double* frame = nullptr) {
@@ -258,7 +256,7 @@ private:
             }
             std::memcpy(parOut_ + po_, t.params.data(), np * sizeof(double));
         }
-        if (orgOut_) std::fill(orgOut_ + o_, orgOut_ + o_ + n, origin(i));
+        if (orgOut_) std::fill(orgOut_ + o_, orgOut_ + o_ + n, static_cast<uint32_t>(i));
         for (const ParamExpr& x : p.exprs) {
             double v = execute(code_, x.code, frame, env_);
             if (!std::isfinite(v)) {

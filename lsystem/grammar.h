@@ -139,7 +139,6 @@ struct TurtleDefaults {
 struct Grammar {
     std::vector<std::string> files;        ///< file table; SourceLoc::file indexes it
     std::vector<std::string> symbols;      ///< module names by id (ids 0..2: `[`, `]`, `%`)
-    std::vector<uint32_t> symbolArity;     ///< most parameters seen on each symbol (informative)
     std::vector<std::string> declaredModules;  ///< multi-character names from `module:`
     std::string label;                     ///< `lsystem: label`
     std::optional<uint64_t> seed;          ///< `seed: N`

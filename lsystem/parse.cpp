@@ -77,7 +77,6 @@ public:
 
     Result<Grammar> run() {
         g_.symbols = {"[", "]", "%"};
-        g_.symbolArity = {0, 0, 0};
         for (const SourceFile& f : src_.files) g_.files.push_back(f.path);
         if (!sink_.failed() || !src_.text.empty()) {
             splitStatements();
@@ -251,15 +250,10 @@ private:
         while (e > b && isSpace(t[e - 1])) --e;
     }
 
-    uint32_t symbolId(const std::string& name, uint32_t arity) {
+    uint32_t symbolId(const std::string& name) {
         auto it = std::find(g_.symbols.begin(), g_.symbols.end(), name);
-        if (it != g_.symbols.end()) {
-            auto id = static_cast<uint32_t>(it - g_.symbols.begin());
-            g_.symbolArity[id] = std::max(g_.symbolArity[id], arity);
-            return id;
-        }
+        if (it != g_.symbols.end()) return static_cast<uint32_t>(it - g_.symbols.begin());
         g_.symbols.push_back(name);
-        g_.symbolArity.push_back(arity);
         return static_cast<uint32_t>(g_.symbols.size() - 1);
     }
 
@@ -393,7 +387,7 @@ private:
                 else error(i, "empty parameter list");
                 i = close + 1;
             }
-            uint32_t id = symbolId(name, static_cast<uint32_t>(args.size()));
+            uint32_t id = symbolId(name);
             if (symbolsOut) symbolsOut->push_back(id);
             if (id == kSymPush) openBrackets.push_back(at);
             if (id == kSymPop) {
@@ -445,7 +439,7 @@ private:
     // Parses a predecessor or context: modules whose parameters are plain names, which are
     // appended to `frame` as formal parameters.
     bool patterns(size_t b, size_t e, std::vector<Pattern>& out, std::vector<std::string>& frame,
-                  const char* what) {
+                  const char* what, bool context) {
         const std::string& t = src_.text;
         size_t i = b;
         bool ok = true;
@@ -496,9 +490,8 @@ private:
                 }
                 i = close + 1;
             }
-            p.sym = symbolId(name, p.arity);
-            if ((p.sym == kSymPush || p.sym == kSymPop) && std::string_view(what) != "the "
-                                                                                   "predecessor") {
+            p.sym = symbolId(name);
+            if ((p.sym == kSymPush || p.sym == kSymPop) && context) {
                 error(at, "brackets in a context (tree-structured context) are not supported "
                           "yet");
                 return false;
@@ -841,11 +834,11 @@ private:
         size_t sb = lt == std::string::npos ? lb : lt + 1;
         size_t se = gt == std::string::npos ? predEnd : gt;
         if (lt != std::string::npos)
-            ok = patterns(lb, lt, p.left, scope.frame, "the left context") && ok;
+            ok = patterns(lb, lt, p.left, scope.frame, "the left context", true) && ok;
         std::vector<Pattern> strict;
-        ok = patterns(sb, se, strict, scope.frame, "the predecessor") && ok;
+        ok = patterns(sb, se, strict, scope.frame, "the predecessor", false) && ok;
         if (gt != std::string::npos)
-            ok = patterns(gt + 1, predEnd, p.right, scope.frame, "the right context") && ok;
+            ok = patterns(gt + 1, predEnd, p.right, scope.frame, "the right context", true) && ok;
         if (ok && strict.size() != 1) {
             size_t b2 = sb, e2 = se;
             trim(b2, e2);
