@@ -53,6 +53,7 @@ find_package(fmt REQUIRED)
 
 add_subdirectory(lsystem)
 add_subdirectory(turtle)
+add_subdirectory(render)
 
 if(SYLVA_BUILD_STUDIO)
     add_subdirectory(studio)

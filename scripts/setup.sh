@@ -25,6 +25,10 @@ PACKAGES=(
     libcgal-dev         # CGAL: polygon triangulation and mesh checks (turtle/)
     libosd-dev          # OpenSubdiv: Catmull-Clark refinement of the tube cage (turtle/)
     libtinygltf-dev     # tinygltf: glTF 2.0 export (turtle/)
+    libembree-dev       # Embree 3: CPU ray tracing (render/)
+    libtbb-dev          # oneTBB: parallel tiles (render/)
+    libopenimageio-dev  # OpenImageIO: image files and comparisons (render/)
+    libtomlplusplus-dev # toml++: scene files (studio/)
     nodejs              # runs the Khronos glTF validator (scripts/gltf-validate.sh, tests/turtle)
 )
 # npm installs the validator. Debian 12 ships it as its own package; a Node.js from NodeSource

@@ -1,0 +1,101 @@
+// Named views and automatic framing.
+
+#include "render/camera.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace sylva::render {
+
+namespace {
+
+Vec3 sub(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec3 add(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec3 mul(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
+float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3 cross(Vec3 a, Vec3 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+Vec3 normalize(Vec3 a) { return mul(a, 1.0f / std::sqrt(dot(a, a))); }
+
+constexpr float kPi = 3.14159265358979f;
+
+}  // namespace
+
+std::optional<std::pair<View, Camera::Projection>> parseView(const std::string& name) {
+    std::string n = name;
+    Camera::Projection projection = Camera::Projection::Perspective;
+    if (n.rfind("ortho-", 0) == 0) {
+        projection = Camera::Projection::Orthographic;
+        n = n.substr(6);
+    }
+    if (n == "front") return std::pair{View::Front, projection};
+    if (n == "side") return std::pair{View::Side, projection};
+    if (n == "top") return std::pair{View::Top, projection};
+    if (n == "three-quarter") return std::pair{View::ThreeQuarter, projection};
+    return std::nullopt;
+}
+
+Camera frameView(View view, Camera::Projection projection, const Bounds& box, float aspect,
+                 float margin, float fovY) {
+    Bounds b = box;
+    if (b.empty()) b = Bounds{{-1, 0, -1}, {1, 2, 1}};
+    // toward: from the box toward the eye.
+    Vec3 toward{0, 0, 1}, up{0, 1, 0};
+    switch (view) {
+        case View::Front: break;
+        case View::Side: toward = {1, 0, 0}; break;
+        case View::Top:
+            toward = {0, 1, 0};
+            up = {0, 0, -1};  // +Z toward the bottom of the image
+            break;
+        case View::ThreeQuarter:
+            // From the front-right, about 35 degrees around and 15 degrees above.
+            toward = normalize(Vec3{0.55f, 0.28f, 0.80f});
+            break;
+    }
+    const Vec3 w = toward;
+    const Vec3 u = normalize(cross(up, w));
+    const Vec3 v = cross(w, u);
+    const Vec3 center = mul(add(b.min, b.max), 0.5f);
+
+    std::array<Vec3, 8> corners;
+    for (int i = 0; i < 8; ++i)
+        corners[i] = sub(Vec3{(i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y,
+                              (i & 4) ? b.max.z : b.min.z},
+                         center);
+    const float fill = std::clamp(1.0f - 2.0f * margin, 0.05f, 1.0f);
+
+    Camera cam;
+    cam.projection = projection;
+    cam.up = v;
+    cam.fovY = fovY;
+    if (projection == Camera::Projection::Orthographic) {
+        float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f, z1 = -1e30f;
+        for (const Vec3& c : corners) {
+            x0 = std::min(x0, dot(c, u)), x1 = std::max(x1, dot(c, u));
+            y0 = std::min(y0, dot(c, v)), y1 = std::max(y1, dot(c, v));
+            z1 = std::max(z1, dot(c, w));
+        }
+        const Vec3 mid = add(center, add(mul(u, 0.5f * (x0 + x1)), mul(v, 0.5f * (y0 + y1))));
+        cam.height = std::max({(y1 - y0), (x1 - x0) / aspect, 1e-6f}) / fill;
+        cam.target = mid;
+        cam.position = add(mid, mul(w, z1 + cam.height));  // in front of everything
+        return cam;
+    }
+    // Perspective: the smallest distance along w at which every corner is inside the frustum
+    // shrunk by the margin: |x| <= (D - z) tan(fovX/2) and |y| <= (D - z) tan(fovY/2).
+    const float tanY = std::tan(fovY * kPi / 360.0f) * fill;
+    const float tanX = tanY * aspect;
+    float distance = 0;
+    for (const Vec3& c : corners) {
+        const float x = dot(c, u), y = dot(c, v), z = dot(c, w);
+        distance = std::max({distance, z + std::abs(x) / tanX, z + std::abs(y) / tanY});
+    }
+    cam.target = center;
+    cam.position = add(center, mul(w, distance));
+    return cam;
+}
+
+}  // namespace sylva::render

@@ -1,0 +1,255 @@
+// Image files through OpenImageIO: tone mapping and sRGB for the 8-bit formats, linear EXR,
+// reading and comparing for the golden-image tests.
+
+#include "render/image.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <system_error>
+
+namespace sylva::render {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+lsys::Diagnostic error(const fs::path& path, std::string message) {
+    return lsys::Diagnostic{path.string(), 0, 0, std::move(message), ""};
+}
+
+std::string lowerExtension(const fs::path& path) {
+    std::string ext = path.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+std::atomic<unsigned> gTempCounter{0};
+
+/// A temporary name beside `path` that keeps its extension (OpenImageIO picks the writer by it).
+fs::path tempName(const fs::path& path) {
+    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    return dir / fmt::format(".{}.tmp-{}-{}{}", path.stem().string(), ::getpid(),
+                             gTempCounter++, path.extension().string());
+}
+
+}  // namespace
+
+Image makeImage(int width, int height, const std::vector<std::string>& extra) {
+    Image image;
+    image.width = width;
+    image.height = height;
+    image.channels = {"R", "G", "B", "A"};
+    image.channels.insert(image.channels.end(), extra.begin(), extra.end());
+    image.pixels.assign(size_t(width) * height * image.channels.size(), 0.0f);
+    return image;
+}
+
+lsys::Result<ImageFormat> formatForPath(const fs::path& path) {
+    const std::string ext = lowerExtension(path);
+    lsys::Result<ImageFormat> r;
+    if (ext == ".png") r.value = ImageFormat::Png;
+    else if (ext == ".jpg" || ext == ".jpeg") r.value = ImageFormat::Jpeg;
+    else if (ext == ".tif" || ext == ".tiff") r.value = ImageFormat::Tiff;
+    else if (ext == ".exr") r.value = ImageFormat::Exr;
+    else
+        r.diagnostics.push_back(error(
+            path, fmt::format("cannot write images of type '{}': the output must end in .png, "
+                              ".jpg, .jpeg, .tif, .tiff or .exr",
+                              ext.empty() ? path.filename().string() : ext)));
+    return r;
+}
+
+float toneMap(float x) {
+    x = std::max(x, 0.0f);
+    const float y = (x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f);
+    return std::clamp(y, 0.0f, 1.0f);
+}
+
+float srgbEncode(float v) {
+    v = std::clamp(v, 0.0f, 1.0f);
+    return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+std::vector<uint8_t> displayBytes(const Image& image, float exposure) {
+    const float scale = std::exp2(exposure);
+    const int nc = image.channelCount();
+    std::vector<uint8_t> out(size_t(image.width) * image.height * 4);
+    // A table of the sRGB encoding would be faster, but a frame has at most a few million
+    // values and this runs once per written image.
+    for (size_t i = 0, n = size_t(image.width) * image.height; i < n; ++i) {
+        const float* p = image.pixels.data() + i * nc;
+        const float a = std::clamp(p[3], 0.0f, 1.0f);
+        for (int c = 0; c < 3; ++c) {
+            // Radiance is premultiplied by coverage: divide before the curve, so edges against
+            // a transparent background keep their color (straight alpha, as PNG stores it).
+            const float v = a > 0 ? p[c] / a : 0.0f;
+            out[i * 4 + c] = static_cast<uint8_t>(
+                std::lround(srgbEncode(toneMap(v * scale)) * 255.0f));
+        }
+        out[i * 4 + 3] = static_cast<uint8_t>(std::lround(a * 255.0f));
+    }
+    return out;
+}
+
+std::vector<lsys::Diagnostic> checkWritable(const fs::path& path) {
+    std::vector<lsys::Diagnostic> errors;
+    lsys::Result<ImageFormat> f = formatForPath(path);
+    if (!f.ok()) return f.diagnostics;
+    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) {
+        errors.push_back(error(path, fmt::format("the directory '{}' does not exist",
+                                                 dir.string())));
+    } else if (::access(dir.c_str(), W_OK) != 0) {
+        errors.push_back(error(path, fmt::format("the directory '{}' is not writable",
+                                                 dir.string())));
+    } else if (fs::is_directory(path, ec)) {
+        errors.push_back(error(path, "the output is a directory"));
+    }
+    return errors;
+}
+
+std::vector<lsys::Diagnostic> writeImage(const fs::path& path, const Image& image,
+                                         const WriteOptions& options) {
+    lsys::Result<ImageFormat> format = formatForPath(path);
+    if (!format.ok()) return format.diagnostics;
+    if (image.width <= 0 || image.height <= 0 || image.channelCount() < 4)
+        return {error(path, "the image is empty")};
+
+    const fs::path tmp = tempName(path);
+    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path.string());
+    if (!out)
+        return {error(path, fmt::format("OpenImageIO cannot write this format: {}",
+                                        OIIO::geterror()))};
+    bool ok = false;
+    if (*format.value == ImageFormat::Exr) {
+        OIIO::ImageSpec spec(image.width, image.height, image.channelCount(),
+                             options.floatExr ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+        spec.channelnames = image.channels;
+        spec.alpha_channel = 3;
+        const int z = static_cast<int>(
+            std::find(image.channels.begin(), image.channels.end(), "Z") - image.channels.begin());
+        if (z < image.channelCount()) spec.z_channel = z;
+        spec.attribute("compression", "zip");
+        const float scale = std::exp2(options.exposure);
+        std::vector<float> data = image.pixels;
+        if (scale != 1.0f) {
+            const int nc = image.channelCount();
+            for (size_t i = 0; i < data.size(); i += nc)
+                for (int c = 0; c < 3; ++c) data[i + c] *= scale;
+        }
+        ok = out->open(tmp.string(), spec) &&
+             out->write_image(OIIO::TypeDesc::FLOAT, data.data()) && out->close();
+    } else {
+        const bool alpha = *format.value != ImageFormat::Jpeg;
+        OIIO::ImageSpec spec(image.width, image.height, alpha ? 4 : 3, OIIO::TypeDesc::UINT8);
+        if (alpha) {
+            spec.alpha_channel = 3;
+            // Our bytes hold straight alpha already: OpenImageIO must not un-premultiply them.
+            spec.attribute("oiio:UnassociatedAlpha", 1);
+        }
+        spec.attribute("oiio:ColorSpace", "sRGB");
+        if (*format.value == ImageFormat::Jpeg) spec.attribute("CompressionQuality", 92);
+        std::vector<uint8_t> bytes = displayBytes(image, options.exposure);
+        if (!alpha) {
+            for (size_t i = 0, n = size_t(image.width) * image.height; i < n; ++i)
+                for (int c = 0; c < 3; ++c) bytes[i * 3 + c] = bytes[i * 4 + c];
+            bytes.resize(size_t(image.width) * image.height * 3);
+        }
+        ok = out->open(tmp.string(), spec) &&
+             out->write_image(OIIO::TypeDesc::UINT8, bytes.data()) && out->close();
+    }
+    if (!ok) {
+        std::string message = out->geterror();
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        return {error(path, fmt::format("could not write the image: {}", message))};
+    }
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        return {error(path, fmt::format("could not rename the finished image into place: {}",
+                                        ec.message()))};
+    }
+    return {};
+}
+
+lsys::Result<Image> readImage(const fs::path& path) {
+    lsys::Result<Image> r;
+    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path.string());
+    if (!in) {
+        r.diagnostics.push_back(
+            error(path, fmt::format("cannot read the image: {}", OIIO::geterror())));
+        return r;
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    Image image;
+    image.width = spec.width;
+    image.height = spec.height;
+    image.channels = spec.channelnames;
+    image.pixels.resize(size_t(spec.width) * spec.height * spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data())) {
+        r.diagnostics.push_back(
+            error(path, fmt::format("cannot read the image: {}", in->geterror())));
+        return r;
+    }
+    r.value = std::move(image);
+    return r;
+}
+
+namespace {
+
+OIIO::ImageBuf toBuf(const Image& image) {
+    OIIO::ImageSpec spec(image.width, image.height, image.channelCount(), OIIO::TypeDesc::FLOAT);
+    spec.channelnames = image.channels;
+    OIIO::ImageBuf buf(spec);
+    buf.set_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, image.pixels.data());
+    return buf;
+}
+
+}  // namespace
+
+lsys::Result<ImageComparison> compareImages(const Image& a, const Image& b, float limit) {
+    lsys::Result<ImageComparison> r;
+    if (a.width != b.width || a.height != b.height || a.channelCount() != b.channelCount()) {
+        r.diagnostics.push_back(lsys::Diagnostic{
+            "", 0, 0,
+            fmt::format("images differ in shape: {}x{}x{} and {}x{}x{}", a.width, a.height,
+                        a.channelCount(), b.width, b.height, b.channelCount()),
+            ""});
+        return r;
+    }
+    const OIIO::ImageBuf A = toBuf(a), B = toBuf(b);
+    const OIIO::ImageBufAlgo::CompareResults c =
+        OIIO::ImageBufAlgo::compare(A, B, limit, limit);
+    if (c.error) {
+        r.diagnostics.push_back(lsys::Diagnostic{"", 0, 0, "the images cannot be compared", ""});
+        return r;
+    }
+    ImageComparison out;
+    out.meanError = c.meanerror;
+    out.maxError = c.maxerror;
+    out.pixelsOver = c.nfail;
+    out.fractionOver = double(c.nfail) / (double(a.width) * a.height);
+    r.value = out;
+    return r;
+}
+
+Image differenceImage(const Image& a, const Image& b, float gain) {
+    Image d = a;
+    const int nc = a.channelCount();
+    for (size_t i = 0; i < d.pixels.size() && i < b.pixels.size(); ++i)
+        d.pixels[i] = (i % nc == 3) ? 1.0f : std::abs(a.pixels[i] - b.pixels[i]) * gain;
+    return d;
+}
+
+}  // namespace sylva::render
