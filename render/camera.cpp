@@ -41,7 +41,17 @@ Camera frameView(View view, Camera::Projection projection, const Bounds& box, fl
                  float margin, float fovY) {
     Bounds b = box;
     if (b.empty()) b = Bounds{{-1, 0, -1}, {1, 2, 1}};
-    // toward: from the box toward the eye.
+    std::vector<Vec3> corners(8);
+    for (int i = 0; i < 8; ++i)
+        corners[i] = Vec3{(i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y,
+                          (i & 4) ? b.max.z : b.min.z};
+    return frameView(view, projection, corners, aspect, margin, fovY);
+}
+
+Camera frameView(View view, Camera::Projection projection, const std::vector<Vec3>& points,
+                 float aspect, float margin, float fovY) {
+    if (points.empty()) return frameView(view, projection, Bounds{}, aspect, margin, fovY);
+    // toward: from the plant toward the eye.
     Vec3 toward{0, 0, 1}, up{0, 1, 0};
     switch (view) {
         case View::Front: break;
@@ -58,13 +68,12 @@ Camera frameView(View view, Camera::Projection projection, const Bounds& box, fl
     const Vec3 w = toward;
     const Vec3 u = normalize(cross(up, w));
     const Vec3 v = cross(w, u);
-    const Vec3 center = mul(add(b.min, b.max), 0.5f);
-
-    std::array<Vec3, 8> corners;
-    for (int i = 0; i < 8; ++i)
-        corners[i] = sub(Vec3{(i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y,
-                              (i & 4) ? b.max.z : b.min.z},
-                         center);
+    Vec3 lo{1e30f, 1e30f, 1e30f}, hi{-1e30f, -1e30f, -1e30f};
+    for (const Vec3& p : points) {
+        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+    Vec3 center = mul(add(lo, hi), 0.5f);
     const float fill = std::clamp(1.0f - 2.0f * margin, 0.05f, 1.0f);
 
     Camera cam;
@@ -73,7 +82,8 @@ Camera frameView(View view, Camera::Projection projection, const Bounds& box, fl
     cam.fovY = fovY;
     if (projection == Camera::Projection::Orthographic) {
         float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f, z1 = -1e30f;
-        for (const Vec3& c : corners) {
+        for (const Vec3& p : points) {
+            const Vec3 c = sub(p, center);
             x0 = std::min(x0, dot(c, u)), x1 = std::max(x1, dot(c, u));
             y0 = std::min(y0, dot(c, v)), y1 = std::max(y1, dot(c, v));
             z1 = std::max(z1, dot(c, w));
@@ -84,15 +94,32 @@ Camera frameView(View view, Camera::Projection projection, const Bounds& box, fl
         cam.position = add(mid, mul(w, z1 + cam.height));  // in front of everything
         return cam;
     }
-    // Perspective: the smallest distance along w at which every corner is inside the frustum
-    // shrunk by the margin: |x| <= (D - z) tan(fovX/2) and |y| <= (D - z) tan(fovY/2).
+    // Perspective: the smallest distance along w at which every point is inside the frustum
+    // shrunk by the margin: |x| <= (D - z) tan(fovX/2) and |y| <= (D - z) tan(fovY/2). Then
+    // the view is shifted to centre the points' image, and the distance found again.
     const float tanY = std::tan(fovY * kPi / 360.0f) * fill;
     const float tanX = tanY * aspect;
-    float distance = 0;
-    for (const Vec3& c : corners) {
-        const float x = dot(c, u), y = dot(c, v), z = dot(c, w);
-        distance = std::max({distance, z + std::abs(x) / tanX, z + std::abs(y) / tanY});
+    auto fitDistance = [&](Vec3 c0) {
+        float distance = 0;
+        for (const Vec3& p : points) {
+            const Vec3 c = sub(p, c0);
+            const float x = dot(c, u), y = dot(c, v), z = dot(c, w);
+            distance = std::max({distance, z + std::abs(x) / tanX, z + std::abs(y) / tanY});
+        }
+        return distance;
+    };
+    float distance = fitDistance(center);
+    float sx0 = 1e30f, sx1 = -1e30f, sy0 = 1e30f, sy1 = -1e30f;
+    for (const Vec3& p : points) {
+        const Vec3 c = sub(p, center);
+        const float depth = std::max(distance - dot(c, w), 1e-6f);
+        const float sx = dot(c, u) / depth, sy = dot(c, v) / depth;
+        sx0 = std::min(sx0, sx), sx1 = std::max(sx1, sx);
+        sy0 = std::min(sy0, sy), sy1 = std::max(sy1, sy);
     }
+    center = add(center, add(mul(u, 0.5f * (sx0 + sx1) * distance),
+                             mul(v, 0.5f * (sy0 + sy1) * distance)));
+    distance = fitDistance(center);
     cam.target = center;
     cam.position = add(center, mul(w, distance));
     return cam;

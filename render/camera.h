@@ -3,6 +3,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "turtle/plant.h"
 
@@ -45,5 +46,10 @@ std::optional<std::pair<View, Camera::Projection>> parseView(const std::string& 
 /// `margin` (a fraction of the view) free around it. Perspective cameras use `fovY`.
 Camera frameView(View view, Camera::Projection projection, const Bounds& box, float aspect,
                  float margin = 0.08f, float fovY = 35);
+
+/// The camera for `view` that fits every point of `points` (e.g. Scene::framingPoints()),
+/// centred on their image: tighter than the bounding box when the plant does not fill it.
+Camera frameView(View view, Camera::Projection projection, const std::vector<Vec3>& points,
+                 float aspect, float margin = 0.08f, float fovY = 35);
 
 }  // namespace sylva::render

@@ -185,7 +185,10 @@ std::vector<lsys::Diagnostic> writeImage(const fs::path& path, const Image& imag
 
 lsys::Result<Image> readImage(const fs::path& path) {
     lsys::Result<Image> r;
-    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path.string());
+    // Values as stored: PNG's straight alpha must not be premultiplied on reading.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path.string(), &config);
     if (!in) {
         r.diagnostics.push_back(
             error(path, fmt::format("cannot read the image: {}", OIIO::geterror())));
@@ -231,7 +234,8 @@ lsys::Result<ImageComparison> compareImages(const Image& a, const Image& b, floa
     const OIIO::ImageBuf A = toBuf(a), B = toBuf(b);
     const OIIO::ImageBufAlgo::CompareResults c =
         OIIO::ImageBufAlgo::compare(A, B, limit, limit);
-    if (c.error) {
+    // (CompareResults::error is also raised by failing pixels, so it is not consulted.)
+    if (A.has_error() || B.has_error()) {
         r.diagnostics.push_back(lsys::Diagnostic{"", 0, 0, "the images cannot be compared", ""});
         return r;
     }

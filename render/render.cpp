@@ -392,7 +392,9 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     c.sky = env.sky;
     c.ground = env.ground;
     c.groundY = env.ground.height ? *env.ground.height : (sc.bounds.empty() ? 0 : sc.bounds.min.y);
-    c.hazeDistance = sc.sceneScale * 60.0f;
+    c.hazeDistance = env.ground.hazeDistance > 0   ? env.ground.hazeDistance
+                     : env.ground.hazeDistance == 0 ? sc.sceneScale * 60.0f
+                                                    : 0.0f;
     {
         // The ground's unshadowed radiance: sun and sky irradiance on a horizontal plane. For
         // the gradient sky the irradiance is integrated numerically once.
@@ -517,7 +519,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                             Vec3 L = sunLight(c, surf, d, s1, s2, nShadow) +
                                      indirectLight(c, surf, d, h1, h2, choice, b1, b2, nShadow,
                                                    nIndirect);
-                            if (surf.ground) {
+                            if (surf.ground && c.hazeDistance > 0) {
                                 // Aerial perspective: the far ground fades into the horizon.
                                 const float f = 1 - std::exp(-tHit / c.hazeDistance);
                                 L = lerp(L, skyRadiance(c, Vec3{d.x, 0, d.z}), f);

@@ -234,6 +234,32 @@ std::vector<lsys::Diagnostic> Scene::commit() {
 }
 
 Bounds Scene::bounds() const { return impl_->bounds; }
+
+std::vector<Vec3> Scene::framingPoints(size_t maxPoints) const {
+    const Impl& s = *impl_;
+    std::vector<Vec3> points;
+    if (s.direct) {
+        size_t total = 0;
+        for (const PlantData& p : s.plants) total += p.mesh.positions.size();
+        const size_t stride = std::max<size_t>(1, total / std::max<size_t>(maxPoints, 1));
+        for (const PlantData& p : s.plants)
+            for (size_t i = 0; i < p.mesh.positions.size(); i += stride)
+                points.push_back(p.mesh.positions[i]);
+        return points;
+    }
+    std::vector<Bounds> plantBounds;
+    for (const PlantData& p : s.plants) plantBounds.push_back(meshBounds(p.mesh));
+    for (const InstanceData& inst : s.instances) {
+        const Bounds& b = plantBounds[inst.plant];
+        if (b.empty()) continue;
+        for (int c = 0; c < 8; ++c)
+            points.push_back(transformPoint(inst.transform,
+                                            Vec3{(c & 1) ? b.max.x : b.min.x,
+                                                 (c & 2) ? b.max.y : b.min.y,
+                                                 (c & 4) ? b.max.z : b.min.z}));
+    }
+    return points;
+}
 size_t Scene::plantCount() const { return impl_->plants.size(); }
 size_t Scene::instanceCount() const {
     return impl_->instances.empty() ? impl_->plants.size() : impl_->instances.size();

@@ -58,6 +58,9 @@ struct Ground {
     bool enabled = true;             ///< off: no ground, transparent background
     std::optional<float> height;     ///< y of the plane; default: the scene's lowest point
     Vec3 color{0.16f, 0.14f, 0.09f}; ///< albedo (soil with a little grass)
+    /// Aerial perspective: distance over which the ground fades by 1 - 1/e toward the horizon
+    /// color; 0: 60 times the scene's diagonal; negative: no haze.
+    float hazeDistance = 0;
 };
 
 /// What lights the scene and how the surroundings look.
@@ -96,6 +99,9 @@ public:
 
     /// World-space bounds of everything placed (after commit()).
     Bounds bounds() const;
+    /// Points whose view frames the scene (after commit()): vertices of the plants (at most
+    /// about `maxPoints`, evenly strided) or, for instanced scenes, each placement's box corners.
+    std::vector<Vec3> framingPoints(size_t maxPoints = 20000) const;
     /// Number of distinct plants.
     size_t plantCount() const;
     /// Number of placements (instances, or plants drawn where they are).
