@@ -165,6 +165,7 @@ struct ShadeContext {
     float groundY;
     float hazeDistance;  // 0: none
     Vec3 groundRadiance; // unshadowed, for rays that reach the ground from a plant
+    float groundScale;   // noise cells per world unit
     float eps;
     int bounces;
 };
@@ -183,6 +184,23 @@ Vec3 environment(const ShadeContext& c, Vec3 d) {
     return skyRadiance(c, Vec3{d.x, 0, d.z}) * 0.25f;
 }
 
+/// Smooth value noise in 0..1 (bilinear over a hashed lattice with a smoothstep), two octaves.
+float groundNoise(float x, float z) {
+    auto lattice = [](int64_t i, int64_t j) {
+        return toUnit(mix64(uint64_t(i) * 0x9E3779B97F4A7C15ULL ^ uint64_t(j)));
+    };
+    auto octave = [&](float x, float z) {
+        const float fx = std::floor(x), fz = std::floor(z);
+        const int64_t i = int64_t(fx), j = int64_t(fz);
+        float tx = x - fx, tz = z - fz;
+        tx = tx * tx * (3 - 2 * tx), tz = tz * tz * (3 - 2 * tz);
+        const float a = lattice(i, j), b = lattice(i + 1, j), c = lattice(i, j + 1),
+                    d = lattice(i + 1, j + 1);
+        return (a * (1 - tx) + b * tx) * (1 - tz) + (c * (1 - tx) + d * tx) * tz;
+    };
+    return 0.65f * octave(x, z) + 0.35f * octave(x * 3.7f + 17.0f, z * 3.7f - 5.0f);
+}
+
 /// A surface point ready for shading.
 struct Surface {
     Vec3 p;        // position
@@ -192,6 +210,13 @@ struct Surface {
     bool ground = false;
     int bone = -1;
 };
+
+/// The ground's albedo at p: its color, varied by the noise pattern.
+Vec3 groundAlbedo(const ShadeContext& c, Vec3 p) {
+    if (c.ground.variation <= 0) return c.ground.color;
+    const float n = groundNoise(p.x * c.groundScale, p.z * c.groundScale);
+    return c.ground.color * (1 + c.ground.variation * (2 * n - 1));
+}
 
 bool occluded(const ShadeContext& c, Vec3 o, Vec3 d, float tfar, uint64_t& count) {
     RTCIntersectContext ctx;
@@ -331,7 +356,7 @@ Vec3 indirectLight(const ShadeContext& c, const Surface& s, Vec3 dir, float u1, 
     } else if (tGround < kInf) {
         s2.p = o + d * tGround;
         s2.n = s2.ng = {0, 1, 0};
-        s2.m.color = c.ground.color;
+        s2.m.color = groundAlbedo(c, s2.p);
         s2.ground = true;
     } else {
         return weight * environment(c, d);
@@ -409,6 +434,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                            (c.sunIrradiance * std::max(c.sunDir.y, 0.0f) + skyE);
     }
     c.eps = sc.sceneScale * 2e-5f;
+    c.groundScale = 6.0f / sc.sceneScale;
     c.bounces = settings.bounces;
 
     std::vector<std::string> extra;
@@ -500,7 +526,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                             tHit = (c.groundY - o.y) / d.y;
                             surf.p = o + d * tHit;
                             surf.n = surf.ng = {0, 1, 0};
-                            surf.m.color = c.ground.color;
+                            surf.m.color = groundAlbedo(c, surf.p);
                             surf.ground = true;
                         }
                         const int px = bx + (k & 3), py = by + (k >> 2);

@@ -57,7 +57,10 @@ struct Sky {
 struct Ground {
     bool enabled = true;             ///< off: no ground, transparent background
     std::optional<float> height;     ///< y of the plane; default: the scene's lowest point
-    Vec3 color{0.16f, 0.14f, 0.09f}; ///< albedo (soil with a little grass)
+    Vec3 color{0.11f, 0.12f, 0.055f}; ///< albedo (grass and soil)
+    /// Relative variation of the albedo over the ground (a soft noise pattern, so the ground
+    /// does not read as a flat backdrop); 0: uniform.
+    float variation = 0.35f;
     /// Aerial perspective: distance over which the ground fades by 1 - 1/e toward the horizon
     /// color; 0: 60 times the scene's diagonal; negative: no haze.
     float hazeDistance = 0;

@@ -24,6 +24,7 @@ Environment sunOnly(float azimuth, float elevation, float intensity) {
     env.sun.color = {1, 1, 1};
     env.sky.intensity = 0;
     env.ground.hazeDistance = -1;
+    env.ground.variation = 0;
     return env;
 }
 
