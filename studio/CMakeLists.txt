@@ -1,10 +1,28 @@
 find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+
+# The built-in default plant (`sylva render` with no file) is examples/default_tree.lsys,
+# read into a generated header at configure time; editing the file re-runs the configuration.
+set(SYLVA_DEFAULT_TREE "${CMAKE_SOURCE_DIR}/examples/default_tree.lsys")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${SYLVA_DEFAULT_TREE}")
+file(READ "${SYLVA_DEFAULT_TREE}" SYLVA_DEFAULT_TREE_TEXT)
+string(FIND "${SYLVA_DEFAULT_TREE_TEXT}" ")sylva\"" SYLVA_DELIMITER_AT)
+if(NOT SYLVA_DELIMITER_AT EQUAL -1)
+    message(FATAL_ERROR "${SYLVA_DEFAULT_TREE} contains )sylva\", the raw string's delimiter")
+endif()
+configure_file(default_tree.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/studio/default_tree.h"
+               @ONLY)
 
 add_executable(sylva
     main.cpp
     expand_command.cpp
     mesh_command.cpp
+    render_command.cpp
+    plant_build.cpp
+    scene_file.cpp
     memory.cpp
     grammar_input.cpp
 )
-target_link_libraries(sylva PRIVATE sylva_lsystem sylva_turtle CLI11::CLI11 fmt::fmt)
+target_include_directories(sylva PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_link_libraries(sylva PRIVATE sylva_lsystem sylva_turtle sylva_render CLI11::CLI11
+                      tomlplusplus::tomlplusplus fmt::fmt)

@@ -14,5 +14,7 @@ inline constexpr int kExitInput = 2;    ///< bad input: grammar errors, bad opti
 void addExpandCommand(CLI::App& app, std::function<int()>& run);
 /// Registers `sylva mesh` on `app`; `run` is set to the function that executes it.
 void addMeshCommand(CLI::App& app, std::function<int()>& run);
+/// Registers `sylva render` on `app`; `run` is set to the function that executes it.
+void addRenderCommand(CLI::App& app, std::function<int()>& run);
 
 }  // namespace sylva::studio

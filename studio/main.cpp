@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
     std::function<int()> run;
     sylva::studio::addExpandCommand(app, run);
     sylva::studio::addMeshCommand(app, run);
+    sylva::studio::addRenderCommand(app, run);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -10,17 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "lsystem/derive.h"
-#include "lsystem/parse.h"
 #include "studio/commands.h"
 #include "studio/grammar_input.h"
 #include "studio/memory.h"
+#include "studio/plant_build.h"
 #include "turtle/export_gltf.h"
 #include "turtle/export_obj.h"
-#include "turtle/organs.h"
 #include "turtle/subdivide.h"
-#include "turtle/tubes.h"
-#include "turtle/turtle.h"
 
 namespace sylva::studio {
 
@@ -39,123 +35,58 @@ struct MeshOptions {
 };
 
 int runMesh(const MeshOptions& o) {
-    using Clock = std::chrono::steady_clock;
-    std::vector<std::pair<std::string, double>> times;
-    auto t = Clock::now();
-    auto lap = [&](const char* stage) {
-        auto now = Clock::now();
-        times.emplace_back(stage, std::chrono::duration<double>(now - t).count());
-        t = now;
-    };
-
     const std::filesystem::path out(o.output);
     const std::string ext = out.extension().string();
     if (ext != ".glb" && ext != ".gltf" && ext != ".obj") {
         printError(o.output, "the output must end in .glb, .gltf or .obj");
         return kExitInput;
     }
-    std::optional<lsys::Grammar> grammar = loadGrammar(o.file);
-    if (!grammar) return kExitInput;
-    const lsys::Grammar& g = *grammar;
-    lap("parse");
-
-    lsys::DeriveOptions opt;
-    opt.steps = o.steps;
-    opt.seed = o.seed;
-    turtle::InterpretOptions interpretOptions;
-    interpretOptions.lineWidthScale = o.widthScale;
-    opt.queryHook = turtle::makeQueryHook(g, interpretOptions);
-    // Stay well inside what the machine has (the mesh needs room after the string).
-    opt.maxBytes = availableMemoryBytes() / 10 * 4;
-    lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(g, opt);
-    if (!d.ok()) {
-        printDiagnostics(d.diagnostics);
-        return kExitRuntime;
-    }
-    while (d.value->stepsDone() < d.value->stepsTotal()) {
-        std::vector<lsys::Diagnostic> e = d.value->step();
-        if (!e.empty()) {
-            printDiagnostics(e);
-            return kExitRuntime;
-        }
-    }
-    if (std::vector<lsys::Diagnostic> e = d.value->finish(); !e.empty()) {
-        printDiagnostics(e);
-        return kExitRuntime;
-    }
-    lsys::Result<lsys::LString> s = d.value->interpreted();
-    if (!s.ok()) {
-        printDiagnostics(s.diagnostics);
-        return kExitRuntime;
-    }
-    lap("derive");
-
-    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, g, interpretOptions);
-    if (!plant.ok()) {
-        for (lsys::Diagnostic& e : plant.diagnostics)
-            if (e.file.empty()) e.file = o.file;
-        printDiagnostics(plant.diagnostics);
-        return kExitRuntime;
-    }
-    lap("interpret");
+    PlantRequest request;
+    request.file = o.file;
+    request.steps = o.steps;
+    request.seed = o.seed;
+    request.subdiv = o.subdiv;
+    request.sides = o.sides;
+    request.widthScale = o.widthScale;
+    request.maxTriangles = o.maxTriangles;
+    request.errorPath = o.output;
     // glTF addresses joints with 16 bits: say so before the expensive stages, not after.
-    if ((ext == ".glb" || ext == ".gltf") && plant.value->skeleton.size() > 65536) {
-        printError(o.output,
-                   fmt::format("the plant has {} bones; glTF skins address at most 65,536 "
-                               "(write .obj, or derive fewer steps)",
-                               plant.value->skeleton.size()));
-        return kExitRuntime;
-    }
-
-    turtle::TubeOptions tubeOptions;
-    tubeOptions.sides = o.sides;
-    turtle::Cage cage = turtle::buildTubes(*plant.value, tubeOptions);
-    lap("tubes");
-    turtle::SkinnedMesh organs = turtle::buildOrgans(*plant.value);
-    lap("organs");
-
-    // The size limit is checked from the face sizes, before the refinement allocates.
-    const uint64_t triangles =
-        turtle::refinedTriangleCount(cage, o.subdiv) + organs.triangleCount();
-    if (triangles > o.maxTriangles) {
-        printError(o.output, fmt::format("the mesh would have {} triangles, over the limit of "
-                                         "{} (--max-triangles; lower --subdiv or --sides)",
-                                         triangles, o.maxTriangles));
-        return kExitRuntime;
-    }
-    turtle::SkinnedMesh mesh;
-    if (cage.faceCount() > 0) {
-        lsys::Result<turtle::Refinement> r = turtle::buildRefinement(cage, o.subdiv);
-        if (!r.ok()) {
-            for (lsys::Diagnostic& e : r.diagnostics) e.file = o.output;
-            printDiagnostics(r.diagnostics);
+    if (ext == ".glb" || ext == ".gltf") {
+        request.checkPlant = [&o](const turtle::Plant& plant) {
+            if (plant.skeleton.size() <= 65536) return kExitOk;
+            printError(o.output,
+                       fmt::format("the plant has {} bones; glTF skins address at most 65,536 "
+                                   "(write .obj, or derive fewer steps)",
+                                   plant.skeleton.size()));
             return kExitRuntime;
-        }
-        lap("refinement");
-        mesh = turtle::refine(cage, *r.value);
-        lap("refine");
+        };
     }
-    turtle::MeshExportOptions exportOptions;
-    exportOptions.organTriangleStart = mesh.triangleCount();
-    turtle::appendMesh(mesh, organs);
+    StageTimes times;
+    PlantBuild build = buildPlant(request, &times);
+    if (!build.built) return build.exitCode;
+    const BuiltPlant& b = *build.built;
 
+    auto t = std::chrono::steady_clock::now();
+    turtle::MeshExportOptions exportOptions;
+    exportOptions.organTriangleStart = b.organTriangleStart;
     std::vector<lsys::Diagnostic> e =
-        ext == ".obj" ? turtle::writeObj(out, *plant.value, mesh, exportOptions)
-                      : turtle::writeGltf(out, *plant.value, mesh, exportOptions);
+        ext == ".obj" ? turtle::writeObj(out, b.plant, b.mesh, exportOptions)
+                      : turtle::writeGltf(out, b.plant, b.mesh, exportOptions);
     if (!e.empty()) {
         printDiagnostics(e);
         return kExitRuntime;
     }
-    lap("write");
+    times.emplace_back("write",
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
 
     if (o.stats) {
         std::string text;
-        text += fmt::format("bones: {}\n", plant.value->skeleton.size());
-        text += fmt::format("organs: {}\n", plant.value->organs.size());
-        text += fmt::format("cage: {} vertices, {} faces\n", cage.vertexCount(),
-                            cage.faceCount());
+        text += fmt::format("bones: {}\n", b.plant.skeleton.size());
+        text += fmt::format("organs: {}\n", b.plant.organs.size());
+        text += fmt::format("cage: {} vertices, {} faces\n", b.cageVertices, b.cageFaces);
         text += fmt::format("mesh: {} vertices, {} triangles ({} on organs)\n",
-                            mesh.vertexCount(), mesh.triangleCount(), organs.triangleCount());
+                            b.mesh.vertexCount(), b.mesh.triangleCount(),
+                            b.mesh.triangleCount() - b.organTriangleStart);
         double total = 0;
         for (const auto& [stage, seconds] : times) {
             text += fmt::format("{}: {:.3f} ms\n", stage, seconds * 1e3);

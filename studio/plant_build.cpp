@@ -1,0 +1,131 @@
+#include "studio/plant_build.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+
+#include "lsystem/derive.h"
+#include "lsystem/parse.h"
+#include "studio/commands.h"
+#include "studio/default_tree.h"  // generated from examples/default_tree.lsys
+#include "studio/grammar_input.h"
+#include "studio/memory.h"
+#include "turtle/export_gltf.h"
+#include "turtle/organs.h"
+#include "turtle/subdivide.h"
+#include "turtle/tubes.h"
+#include "turtle/turtle.h"
+
+namespace sylva::studio {
+
+const char* defaultPlantText() { return kDefaultTreeText; }
+
+PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
+    using Clock = std::chrono::steady_clock;
+    auto t = Clock::now();
+    auto lap = [&](const char* stage) {
+        auto now = Clock::now();
+        if (times) times->emplace_back(stage, std::chrono::duration<double>(now - t).count());
+        t = now;
+    };
+    auto fail = [](int code) { return PlantBuild{std::nullopt, code}; };
+
+    const std::string name = o.file.empty() ? std::string(kDefaultPlantName) : o.file;
+    std::optional<lsys::Grammar> grammar;
+    if (o.file.empty()) {
+        lsys::Result<lsys::Grammar> parsed =
+            lsys::parseGrammarString(defaultPlantText(), kDefaultPlantName);
+        if (!parsed.ok()) {
+            // The built-in text is tested; reaching this is a bug, not bad input.
+            printDiagnostics(parsed.diagnostics);
+            return fail(kExitRuntime);
+        }
+        grammar = std::move(*parsed.value);
+    } else {
+        grammar = loadGrammar(o.file);
+        if (!grammar) return fail(kExitInput);
+    }
+    const lsys::Grammar& g = *grammar;
+    lap("parse");
+
+    lsys::DeriveOptions opt;
+    opt.steps = o.steps;
+    opt.seed = o.seed;
+    turtle::InterpretOptions interpretOptions;
+    interpretOptions.lineWidthScale = o.widthScale;
+    opt.queryHook = turtle::makeQueryHook(g, interpretOptions);
+    // Stay well inside what the machine has (the mesh needs room after the string).
+    opt.maxBytes = availableMemoryBytes() / 10 * 4;
+    lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(g, opt);
+    if (!d.ok()) {
+        printDiagnostics(d.diagnostics);
+        return fail(kExitRuntime);
+    }
+    while (d.value->stepsDone() < d.value->stepsTotal()) {
+        std::vector<lsys::Diagnostic> e = d.value->step();
+        if (!e.empty()) {
+            printDiagnostics(e);
+            return fail(kExitRuntime);
+        }
+    }
+    if (std::vector<lsys::Diagnostic> e = d.value->finish(); !e.empty()) {
+        printDiagnostics(e);
+        return fail(kExitRuntime);
+    }
+    lsys::Result<lsys::LString> s = d.value->interpreted();
+    if (!s.ok()) {
+        printDiagnostics(s.diagnostics);
+        return fail(kExitRuntime);
+    }
+    lap("derive");
+
+    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, g, interpretOptions);
+    if (!plant.ok()) {
+        for (lsys::Diagnostic& e : plant.diagnostics)
+            if (e.file.empty()) e.file = name;
+        printDiagnostics(plant.diagnostics);
+        return fail(kExitRuntime);
+    }
+    lap("interpret");
+    if (o.checkPlant) {
+        if (int code = o.checkPlant(*plant.value); code != kExitOk) return fail(code);
+    }
+
+    turtle::TubeOptions tubeOptions;
+    tubeOptions.sides = o.sides;
+    turtle::Cage cage = turtle::buildTubes(*plant.value, tubeOptions);
+    lap("tubes");
+    turtle::SkinnedMesh organs = turtle::buildOrgans(*plant.value);
+    lap("organs");
+
+    // The size limit is checked from the face sizes, before the refinement allocates.
+    const uint64_t triangles =
+        turtle::refinedTriangleCount(cage, o.subdiv) + organs.triangleCount();
+    if (triangles > o.maxTriangles) {
+        printError(o.errorPath,
+                   fmt::format("the mesh would have {} triangles, over the limit of {} "
+                               "(--max-triangles; lower --subdiv or --sides)",
+                               triangles, o.maxTriangles));
+        return fail(kExitRuntime);
+    }
+    BuiltPlant built;
+    if (cage.faceCount() > 0) {
+        lsys::Result<turtle::Refinement> r = turtle::buildRefinement(cage, o.subdiv);
+        if (!r.ok()) {
+            for (lsys::Diagnostic& e : r.diagnostics) e.file = o.errorPath;
+            printDiagnostics(r.diagnostics);
+            return fail(kExitRuntime);
+        }
+        lap("refinement");
+        built.mesh = turtle::refine(cage, *r.value);
+        lap("refine");
+    }
+    built.organTriangleStart = built.mesh.triangleCount();
+    turtle::appendMesh(built.mesh, organs);
+    built.cageVertices = cage.vertexCount();
+    built.cageFaces = cage.faceCount();
+    built.plant = std::move(*plant.value);
+    return PlantBuild{std::move(built), kExitOk};
+}
+
+}  // namespace sylva::studio

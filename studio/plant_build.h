@@ -1,0 +1,62 @@
+#pragma once
+/// Building a plant from a grammar for the commands that need its mesh (`sylva mesh`,
+/// `sylva render`): parse, derive (with the turtle's query hook), homomorphism, interpret,
+/// tubes, organs, refinement, refine and one skinned mesh with the organs after the tubes.
+/// Errors are printed here (studio/ prints) and come back as an exit status.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "turtle/plant.h"
+
+namespace sylva::studio {
+
+/// The wall time of each stage, in order: (stage name, seconds).
+using StageTimes = std::vector<std::pair<std::string, double>>;
+
+/// What to build and the limits to build it within.
+struct PlantRequest {
+    std::string file;         ///< the grammar file; empty: the built-in default plant
+    std::optional<int> steps;            ///< overrides the grammar's derivation length
+    std::optional<uint64_t> seed;        ///< overrides the grammar's seed
+    int subdiv = 2;                      ///< Catmull-Clark level of the tubes
+    int sides = 8;                       ///< vertices around each tube ring
+    std::optional<double> widthScale;    ///< overrides the grammar's line width scale
+    uint64_t maxTriangles = 20'000'000;  ///< more triangles than this is an error
+    /// Named in limit and refinement errors (the file the mesh is for, usually the output).
+    std::string errorPath;
+    /// Run after interpretation, before the expensive stages: a status other than kExitOk
+    /// stops the build with it (the check prints its own message). May be empty.
+    std::function<int(const turtle::Plant&)> checkPlant;
+};
+
+/// A built plant: the skeleton and organs, and the one mesh of tubes then organs.
+struct BuiltPlant {
+    turtle::Plant plant;
+    turtle::SkinnedMesh mesh;        ///< refined tubes, then the organs
+    size_t organTriangleStart = 0;   ///< the first organ triangle of `mesh`
+    size_t cageVertices = 0;         ///< vertices of the tube cage before refinement
+    size_t cageFaces = 0;            ///< faces of the tube cage
+};
+
+/// The outcome of buildPlant: the plant, or the exit status to stop with.
+struct PlantBuild {
+    std::optional<BuiltPlant> built;  ///< set on success
+    int exitCode = 0;                 ///< kExitInput or kExitRuntime when `built` is empty
+};
+
+/// The name the built-in default plant goes by in messages.
+inline constexpr const char* kDefaultPlantName = "<default tree>";
+
+/// The text of the built-in default plant (examples/default_tree.lsys, compiled in).
+const char* defaultPlantText();
+
+/// Builds the plant of `request`, printing every error to standard error. Appends the time
+/// of each stage to `times` when it is not null.
+PlantBuild buildPlant(const PlantRequest& request, StageTimes* times = nullptr);
+
+}  // namespace sylva::studio
