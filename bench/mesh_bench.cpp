@@ -38,14 +38,9 @@ Forest makeForest(int tubes, int rings, int sides = 8) {
         const uint16_t bone0 = static_cast<uint16_t>(s.size() % 60000);
         for (int b = 0; b + 1 < rings; ++b) {
             s.parent.push_back(b == 0 ? -1 : int32_t(s.size() - 1));
-            Transform local, world, inv;
-            local.m[12] = b == 0 ? x0 : 0, local.m[13] = b == 0 ? 0 : 0.2f;
-            local.m[14] = b == 0 ? z0 : 0;
-            world.m[12] = x0, world.m[13] = 0.2f * float(b), world.m[14] = z0;
-            inv.m[12] = -x0, inv.m[13] = -0.2f * float(b), inv.m[14] = -z0;
-            s.restLocal.push_back(local);
+            Rigid world;
+            world.translation = {x0, 0.2f * float(b), z0};
             s.restWorld.push_back(world);
-            s.inverseBind.push_back(inv);
             s.length.push_back(0.2f);
             s.radiusBase.push_back(0.05f);
             s.radiusTip.push_back(0.05f);

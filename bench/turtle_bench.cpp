@@ -1,9 +1,13 @@
 /// turtle_bench: turtle interpretation speed (issue 3, section 7) for the default example tree
 /// (ABOP Fig 2.6a) and million-segment plants (ABOP Fig 1.24a at n = 9: 1,953,125 segments;
 /// Fig 2.6a at n = 20). Each string is derived once, outside the timing; each iteration runs
-/// interpret() on it (one thread) and the figures are modules and segments per second.
+/// interpret() on it (one thread) and the figures are modules and segments per second, with the
+/// user-mode and kernel CPU time of the interpreting thread: the kernel's share is mostly the
+/// zeroing of the plant's fresh pages, which varies widely from run to run on a shared VM, so
+/// the user-mode figure is the one to compare code changes by.
 
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cstdint>
@@ -54,23 +58,37 @@ const Workload* workload(const std::string& file, int steps, benchmark::State& s
 struct Figure {
     size_t modules = 0;
     size_t segments = 0;
-    double seconds = 0;
+    double seconds = 0;      ///< mean wall time
+    double userSeconds = 0;  ///< mean user-mode CPU time of the thread
+    double sysSeconds = 0;   ///< mean kernel CPU time of the thread (page faults, zeroing)
 };
 std::map<std::string, Figure>& figures() {
     static std::map<std::string, Figure> f;
     return f;
 }
 
+/// User-mode and kernel CPU seconds of the calling thread.
+std::pair<double, double> threadCpu() {
+    rusage ru{};
+    getrusage(RUSAGE_THREAD, &ru);
+    auto sec = [](timeval t) {
+        return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+    };
+    return {sec(ru.ru_utime), sec(ru.ru_stime)};
+}
+
 void runInterpret(benchmark::State& state, const char* label, const std::string& file, int steps) {
     const Workload* w = workload(file, steps, state);
     if (w == nullptr) return;
     size_t segments = 0;
-    double total = 0;
+    double total = 0, user = 0, sys = 0;
     int64_t runs = 0;
     for (auto _ : state) {
+        auto c0 = threadCpu();
         auto t0 = std::chrono::steady_clock::now();
         auto p = sylva::turtle::interpret(w->string, w->grammar);
         auto t1 = std::chrono::steady_clock::now();
+        auto c1 = threadCpu();
         if (!p.ok()) {
             state.SkipWithError(p.diagnostics[0].message.c_str());
             return;
@@ -78,6 +96,8 @@ void runInterpret(benchmark::State& state, const char* label, const std::string&
         segments = p.value->skeleton.size();
         benchmark::DoNotOptimize(p.value->skeleton.parent.data());
         total += std::chrono::duration<double>(t1 - t0).count();
+        user += c1.first - c0.first;
+        sys += c1.second - c0.second;
         ++runs;
         state.PauseTiming();
         p = {};  // freeing the plant is not part of interpretation
@@ -89,7 +109,8 @@ void runInterpret(benchmark::State& state, const char* label, const std::string&
     state.counters["segments"] = static_cast<double>(segments);
     state.counters["seg/s"] = benchmark::Counter(
         static_cast<double>(segments) * static_cast<double>(runs), benchmark::Counter::kIsRate);
-    figures()[label] = {w->string.size(), segments, total / static_cast<double>(runs)};
+    const double r = static_cast<double>(runs);
+    figures()[label] = {w->string.size(), segments, total / r, user / r, sys / r};
 }
 
 void runQueryHook(benchmark::State& state, const char* label, const std::string& file, int steps) {
@@ -97,18 +118,23 @@ void runQueryHook(benchmark::State& state, const char* label, const std::string&
     if (w == nullptr) return;
     LString s = w->string;
     auto hook = sylva::turtle::makeQueryHook(w->grammar);
-    double total = 0;
+    double total = 0, user = 0, sys = 0;
     int64_t runs = 0;
     for (auto _ : state) {
+        auto c0 = threadCpu();
         auto t0 = std::chrono::steady_clock::now();
         hook(s, 0);
         auto t1 = std::chrono::steady_clock::now();
+        auto c1 = threadCpu();
         total += std::chrono::duration<double>(t1 - t0).count();
+        user += c1.first - c0.first;
+        sys += c1.second - c0.second;
         ++runs;
     }
     state.SetItemsProcessed(static_cast<int64_t>(s.size()) * runs);
     state.counters["modules"] = static_cast<double>(s.size());
-    figures()[label] = {s.size(), 0, total / static_cast<double>(runs)};
+    const double r = static_cast<double>(runs);
+    figures()[label] = {s.size(), 0, total / r, user / r, sys / r};
 }
 
 void BM_Interpret_Fig2_6a_n10(benchmark::State& s) {
@@ -137,13 +163,17 @@ int main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     std::printf("\nturtle (one thread; target: 20 M modules/s, a million segments in < 0.1 s)\n");
-    std::printf("%-28s %11s %11s %10s %12s %12s\n", "workload", "modules", "segments", "seconds",
-                "M modules/s", "M seg/s");
+    std::printf("%-26s %9s %9s %8s %8s %8s %11s %8s %11s\n", "workload", "modules",
+                "segments", "wall s", "user s", "sys s", "M modules/s", "M seg/s",
+                "M mod/user-s");
     for (const auto& [label, f] : figures()) {
         double mps = static_cast<double>(f.modules) / f.seconds / 1e6;
         double sps = static_cast<double>(f.segments) / f.seconds / 1e6;
-        std::printf("%-28s %11zu %11zu %10.4f %12.1f %12.1f\n", label.c_str(), f.modules,
-                    f.segments, f.seconds, mps, sps);
+        double ups = f.userSeconds > 0 ? static_cast<double>(f.modules) / f.userSeconds / 1e6 : 0;
+        std::printf("%-26s %9zu %9zu %8.4f %8.4f %8.4f %11.1f %8.1f %11.1f\n", label.c_str(),
+                    f.modules, f.segments, f.seconds, f.userSeconds, f.sysSeconds, mps, sps, ups);
     }
+    std::printf("M modules/s and M seg/s per wall second; M mod/user-s per user-mode CPU second\n"
+                "(getrusage has 1-4 ms resolution: the n=10 user figure is not meaningful)\n");
     return 0;
 }

@@ -17,6 +17,7 @@ target_link_libraries(sylva_opensubdiv INTERFACE ${SYLVA_OSD_CPU_LIBRARY})
 # mesh_check.cpp), OpenSubdiv's to subdivide.cpp, tinygltf's to gltf.cpp.
 set(SYLVA_TURTLE_SOURCES
     turtle.cpp
+    skeleton.cpp
     tubes.cpp
     triangulate.cpp
     organs.cpp

@@ -14,6 +14,8 @@
 #include <map>
 #include <system_error>
 
+#include "turtle/skeleton.h"
+
 namespace sylva::turtle {
 
 namespace fs = std::filesystem;
@@ -71,58 +73,13 @@ int addAccessor(tinygltf::Model& model, int view, int componentType, int type, s
     return static_cast<int>(model.accessors.size() - 1);
 }
 
-/// Splits a rigid (or uniformly scaled) column-major matrix into translation, rotation
-/// quaternion (x, y, z, w) and scale.
-void decompose(const Transform& t, tinygltf::Node& node) {
-    const auto& m = t.m;
-    double s[3], r[3][3];  // r[col][row]
-    for (int c = 0; c < 3; ++c) {
-        s[c] = std::sqrt(double(m[4 * c]) * m[4 * c] + double(m[4 * c + 1]) * m[4 * c + 1] +
-                         double(m[4 * c + 2]) * m[4 * c + 2]);
-        for (int k = 0; k < 3; ++k) r[c][k] = s[c] > 0 ? m[4 * c + k] / s[c] : (c == k);
-    }
-    const double det = r[0][0] * (r[1][1] * r[2][2] - r[2][1] * r[1][2]) -
-                       r[1][0] * (r[0][1] * r[2][2] - r[2][1] * r[0][2]) +
-                       r[2][0] * (r[0][1] * r[1][2] - r[1][1] * r[0][2]);
-    if (det < 0) {
-        s[0] = -s[0];
-        for (int k = 0; k < 3; ++k) r[0][k] = -r[0][k];
-    }
-    // Shepperd's method on R (element (row i, col j) = r[j][i]).
-    auto R = [&](int i, int j) { return r[j][i]; };
-    double q[4];  // x y z w
-    const double tr = R(0, 0) + R(1, 1) + R(2, 2);
-    if (tr > 0) {
-        double k = std::sqrt(tr + 1.0) * 2;
-        q[3] = 0.25 * k;
-        q[0] = (R(2, 1) - R(1, 2)) / k;
-        q[1] = (R(0, 2) - R(2, 0)) / k;
-        q[2] = (R(1, 0) - R(0, 1)) / k;
-    } else if (R(0, 0) > R(1, 1) && R(0, 0) > R(2, 2)) {
-        double k = std::sqrt(1.0 + R(0, 0) - R(1, 1) - R(2, 2)) * 2;
-        q[3] = (R(2, 1) - R(1, 2)) / k;
-        q[0] = 0.25 * k;
-        q[1] = (R(0, 1) + R(1, 0)) / k;
-        q[2] = (R(0, 2) + R(2, 0)) / k;
-    } else if (R(1, 1) > R(2, 2)) {
-        double k = std::sqrt(1.0 + R(1, 1) - R(0, 0) - R(2, 2)) * 2;
-        q[3] = (R(0, 2) - R(2, 0)) / k;
-        q[0] = (R(0, 1) + R(1, 0)) / k;
-        q[1] = 0.25 * k;
-        q[2] = (R(1, 2) + R(2, 1)) / k;
-    } else {
-        double k = std::sqrt(1.0 + R(2, 2) - R(0, 0) - R(1, 1)) * 2;
-        q[3] = (R(1, 0) - R(0, 1)) / k;
-        q[0] = (R(0, 2) + R(2, 0)) / k;
-        q[1] = (R(1, 2) + R(2, 1)) / k;
-        q[2] = 0.25 * k;
-    }
-    const double ql = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    for (double& c : q) c /= ql;
-    if (std::abs(q[3]) < 1 - 1e-12) node.rotation = {q[0], q[1], q[2], q[3]};
-    if (std::abs(s[0] - 1) > 1e-6 || std::abs(s[1] - 1) > 1e-6 || std::abs(s[2] - 1) > 1e-6)
-        node.scale = {s[0], s[1], s[2]};
-    if (m[12] != 0 || m[13] != 0 || m[14] != 0) node.translation = {m[12], m[13], m[14]};
+/// A bone node's transform: the rest transform relative to the parent bone, as translation and
+/// rotation (x, y, z, w); either is left out when it is the identity. Bones are rigid: no scale.
+void setRestTransform(const Rigid& local, tinygltf::Node& node) {
+    const Quat& q = local.rotation;
+    if (q.x != 0 || q.y != 0 || q.z != 0) node.rotation = {q.x, q.y, q.z, q.w};
+    const Vec3& t = local.translation;
+    if (t.x != 0 || t.y != 0 || t.z != 0) node.translation = {t.x, t.y, t.z};
 }
 
 std::atomic<unsigned> gTempCounter{0};
@@ -216,10 +173,9 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
         return {error(path, fmt::format("the skeleton has {} bones; JOINTS_0 as unsigned short "
                                         "addresses at most 65536",
                                         bones))};
-    if (sk.restLocal.size() != bones || sk.inverseBind.size() != bones)
-        return {error(path, fmt::format("the skeleton has {} bones but {} rest transforms and "
-                                        "{} inverse bind matrices",
-                                        bones, sk.restLocal.size(), sk.inverseBind.size()))};
+    if (sk.restWorld.size() != bones)
+        return {error(path, fmt::format("the skeleton has {} bones but {} rest transforms", bones,
+                                        sk.restWorld.size()))};
 
     tinygltf::Model model;
     model.asset.version = "2.0";
@@ -328,7 +284,7 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
     for (size_t b = 0; b < bones; ++b) {
         tinygltf::Node node;
         node.name = fmt::format("bone_{}", b);
-        decompose(sk.restLocal[b], node);
+        setRestTransform(restLocal(sk, b), node);
         model.nodes.push_back(std::move(node));
     }
     for (size_t b = 0; b < bones; ++b) {
@@ -342,15 +298,11 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
     meshNode.name = "plant";
     meshNode.mesh = 0;
     if (bones > 0) {
-        std::vector<float> ibm(16 * bones);
-        for (size_t b = 0; b < bones; ++b) {
-            std::copy(sk.inverseBind[b].m.begin(), sk.inverseBind[b].m.end(), &ibm[16 * b]);
-            // Exactly affine, as the validator requires of inverse bind matrices.
-            ibm[16 * b + 3] = ibm[16 * b + 7] = ibm[16 * b + 11] = 0;
-            ibm[16 * b + 15] = 1;
-        }
-        int view = addView(model, appendAligned(buf, ibm.data(), ibm.size() * 4), ibm.size() * 4,
-                           0);
+        // Exactly affine (the last row 0 0 0 1), as the validator requires.
+        std::vector<Transform> ibm;
+        inverseBindMatrices(sk, ibm);
+        static_assert(sizeof(Transform) == 64);
+        int view = addView(model, appendAligned(buf, ibm.data(), bones * 64), bones * 64, 0);
         tinygltf::Skin skin;
         skin.name = "skeleton";
         skin.inverseBindMatrices =

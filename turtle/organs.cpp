@@ -8,6 +8,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "turtle/skeleton.h"
 #include "turtle/triangulate.h"
 #include "turtle/tubes.h"
 
@@ -176,7 +177,7 @@ SkinnedMesh buildOrgans(const Plant& plant, const OrganOptions& options) {
     SkinnedMesh mesh;
     const std::vector<uint16_t> joint = jointIndices(plant.skeleton);
     for (size_t o = 0; o < organs.size(); ++o) {
-        const Transform& frame = organs.frame[o];
+        const Transform frame = toMatrix(organs.frame[o]);
         const dvec3 origin = column(frame, 3), ax = column(frame, 0), ay = column(frame, 1),
                     az = column(frame, 2);
         auto place = [&](const dvec3& p) { return origin + p.x * ax + p.y * ay + p.z * az; };

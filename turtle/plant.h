@@ -15,10 +15,23 @@ struct Vec3 {
     float x = 0, y = 0, z = 0;
 };
 
-/// A rigid transform as a column-major 4x4 matrix (glTF's layout): m[12..14] is the
+/// An affine transform as a column-major 4x4 matrix (glTF's layout): m[12..14] is the
 /// translation, columns 0..2 are the images of the X, Y and Z axes.
 struct Transform {
     std::array<float, 16> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+};
+
+/// A rotation as a unit quaternion, in glTF's component order (x, y, z, w).
+struct Quat {
+    float x = 0, y = 0, z = 0, w = 1;
+};
+
+/// A rigid transform in 28 bytes: p -> rotation(p) + translation. Turtle frames are rigid
+/// (the turtle's scale changes step lengths, not frames); turtle/skeleton.h has the operations
+/// and the conversion to a matrix.
+struct Rigid {
+    Quat rotation;
+    Vec3 translation;
 };
 
 /// The bone hierarchy. One entry per drawn segment (`F`, `G`), in creation order, so a parent
@@ -26,12 +39,14 @@ struct Transform {
 ///
 /// A bone's local frame: origin at the segment's base, +Y along the segment (the turtle's
 /// heading H), +Z the turtle's up U, +X = Y x Z (= -L, since H x L = U). `restWorld` maps
-/// bone space to world space at rest; `inverseBind` is its inverse.
+/// bone space to world space at rest. It is the one rest transform stored: it is what the
+/// turtle computes exactly, and 56 bytes a bone in all keep a million-bone plant cheap to
+/// build. The transform relative to the parent and the inverse bind matrices are derived
+/// from it, a bone at a time and independently of depth (turtle/skeleton.h: restLocal,
+/// restLocalTransforms, inverseBindMatrices).
 struct Skeleton {
     std::vector<int32_t> parent;       ///< index of the parent bone, -1 for a root
-    std::vector<Transform> restLocal;  ///< rest transform relative to the parent (world for roots)
-    std::vector<Transform> restWorld;  ///< rest transform in world space
-    std::vector<Transform> inverseBind;  ///< inverse of restWorld
+    std::vector<Rigid> restWorld;      ///< rest transform, bone space to world space
     std::vector<float> length;         ///< segment length (world units, scale applied)
     std::vector<float> radiusBase;     ///< tube radius at the base (half the line width)
     std::vector<float> radiusTip;      ///< tube radius at the tip
@@ -57,7 +72,7 @@ enum class OrganKind : uint8_t {
 struct Organs {
     std::vector<OrganKind> kind;
     std::vector<int32_t> bone;         ///< the bone it follows, or -1
-    std::vector<Transform> frame;      ///< turtle frame where it was drawn (world space),
+    std::vector<Rigid> frame;          ///< turtle frame where it was drawn (world space),
                                        ///< same axes as a bone's local frame
     std::vector<Vec3> scale;           ///< size: diameter for spheres and discs, the ~ module's
                                        ///< parameters for surfaces, (1,1,1) for polygons

@@ -7,14 +7,14 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "turtle/skeleton.h"
+
 namespace sylva::turtle {
 namespace {
 
 using glm::dvec3;
 
-dvec3 column(const Transform& t, int c) {
-    return dvec3(t.m[4 * c], t.m[4 * c + 1], t.m[4 * c + 2]);
-}
+dvec3 toD(const Vec3& v) { return dvec3(v.x, v.y, v.z); }
 
 Vec3 toVec3(const dvec3& v) { return Vec3{float(v.x), float(v.y), float(v.z)}; }
 
@@ -91,17 +91,23 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
     }
 
     std::vector<int32_t> chain;
+    std::vector<dvec3> chainBase, chainDir;  // the chain's bone origins and headings
     std::vector<Ring> rings;
     for (size_t first = 0; first < boneCount; ++first) {
         if (continues[first]) continue;
         chain.clear();
         for (int32_t b = int32_t(first); b >= 0; b = next[b]) chain.push_back(b);
         const int n = int(chain.size());
+        chainBase.clear();
+        chainDir.clear();
+        for (int32_t b : chain) {
+            const Rigid& w = sk.restWorld[b];
+            chainBase.push_back(toD(w.translation));
+            chainDir.push_back(normalizeOr(toD(rotate(w.rotation, Vec3{0, 1, 0})), dvec3(0, 1, 0)));
+        }
 
-        auto base = [&](int i) { return column(sk.restWorld[chain[i]], 3); };
-        auto dir = [&](int i) {
-            return normalizeOr(column(sk.restWorld[chain[i]], 1), dvec3(0, 1, 0));
-        };
+        auto base = [&](int i) { return chainBase[i]; };
+        auto dir = [&](int i) { return chainDir[i]; };
         auto length = [&](int i) { return double(sk.length[chain[i]]); };
         auto radius = [&](double r) { return std::max(r, double(options.minRadius)); };
 
@@ -157,7 +163,8 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
         const int ringCount = int(rings.size());
         // Double reflection (Wang et al. 2008, Algorithm 1): reflect the frame in the bisector
         // plane of the chord, then in the plane that takes the reflected tangent to the next one.
-        dvec3 ref = perpendicular(rings[0].tangent, column(sk.restWorld[chain[0]], 0));
+        dvec3 ref = perpendicular(rings[0].tangent,
+                                  toD(rotate(sk.restWorld[chain[0]].rotation, Vec3{1, 0, 0})));
         for (int m = 0; m < ringCount; ++m) {
             const Ring& r = rings[m];
             if (m > 0) {

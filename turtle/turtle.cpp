@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "turtle/rotation.h"
+
 namespace sylva::turtle {
 namespace {
 
@@ -157,7 +159,7 @@ struct OpenPolygon {
     uint32_t vertexStart = 0;
     int32_t bone = -1;
     uint32_t module = 0;
-    Transform frame;
+    Rigid frame;
 };
 
 struct Context {
@@ -171,47 +173,14 @@ inline Vec3 toVec3(V3 v) {
 }
 
 // The bone / organ frame: +X = -L, +Y = H, +Z = U, origin at `p` (plant.h).
-inline Transform frameOf(const State& s, V3 p) {
-    Transform t;
-    auto& m = t.m;
-    m[0] = static_cast<float>(-s.l.x), m[1] = static_cast<float>(-s.l.y),
-    m[2] = static_cast<float>(-s.l.z), m[3] = 0;
-    m[4] = static_cast<float>(s.h.x), m[5] = static_cast<float>(s.h.y),
-    m[6] = static_cast<float>(s.h.z), m[7] = 0;
-    m[8] = static_cast<float>(s.u.x), m[9] = static_cast<float>(s.u.y),
-    m[10] = static_cast<float>(s.u.z), m[11] = 0;
-    m[12] = static_cast<float>(p.x), m[13] = static_cast<float>(p.y),
-    m[14] = static_cast<float>(p.z), m[15] = 1;
-    return t;
-}
-
-// Inverse of a rigid transform: R^T and -R^T t.
-inline Transform rigidInverse(const Transform& a) {
-    Transform r;
-    const auto& m = a.m;
-    auto& o = r.m;
-    for (int c = 0; c < 3; ++c)
-        for (int k = 0; k < 3; ++k) o[c * 4 + k] = m[k * 4 + c];
-    o[3] = o[7] = o[11] = 0;
-    for (int k = 0; k < 3; ++k)
-        o[12 + k] = -(m[k * 4 + 0] * m[12] + m[k * 4 + 1] * m[13] + m[k * 4 + 2] * m[14]);
-    o[15] = 1;
-    return r;
-}
-
-// a * b for rigid transforms (column-major), in double for the products.
-inline Transform compose(const Transform& a, const Transform& b) {
-    Transform r;
-    for (int c = 0; c < 4; ++c)
-        for (int k = 0; k < 3; ++k) {
-            double v = 0;
-            for (int j = 0; j < 3; ++j) v += double(a.m[j * 4 + k]) * double(b.m[c * 4 + j]);
-            if (c == 3) v += a.m[12 + k];
-            r.m[c * 4 + k] = static_cast<float>(v);
-        }
-    r.m[3] = r.m[7] = r.m[11] = 0;
-    r.m[15] = 1;
-    return r;
+inline Rigid frameOf(const State& s, V3 p) {
+    const double x[3] = {-s.l.x, -s.l.y, -s.l.z}, y[3] = {s.h.x, s.h.y, s.h.z},
+                 z[3] = {s.u.x, s.u.y, s.u.z};
+    double q[4];
+    detail::quatFromColumns(x, y, z, q);
+    return {Quat{static_cast<float>(q[0]), static_cast<float>(q[1]), static_cast<float>(q[2]),
+                 static_cast<float>(q[3])},
+            toVec3(p)};
 }
 
 // Large arrays are touched once, front to back, right after reserve(): asking for huge pages
@@ -298,9 +267,7 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
         og = &plant->organs;
         size_t nb = std::min(draws, ctx.maxSegments);
         reserveLarge(sk->parent, nb);
-        reserveLarge(sk->restLocal, nb);
         reserveLarge(sk->restWorld, nb);
-        reserveLarge(sk->inverseBind, nb);
         reserveLarge(sk->length, nb);
         reserveLarge(sk->radiusBase, nb);
         reserveLarge(sk->radiusTip, nb);
@@ -332,7 +299,7 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     std::vector<V3> polyScratch;
     Bounds bounds;
 
-    auto addOrgan = [&](OrganKind kind, int32_t bone, const Transform& frame, Vec3 scale,
+    auto addOrgan = [&](OrganKind kind, int32_t bone, const Rigid& frame, Vec3 scale,
                         uint32_t module, uint32_t surface) {
         og->kind.push_back(kind);
         og->bone.push_back(bone);
@@ -393,20 +360,15 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                     const int32_t parent = st.bone;
                     const float r =
                         static_cast<float>(0.5 * st.width * ts.lineWidthScale * st.scale);
-                    Transform world = frameOf(st, base);
                     if (parent >= 0) {
                         // The next segment on the same axis fixes its parent's tip radius.
                         if (sk->order[parent] == st.order) sk->radiusTip[parent] = r;
-                        sk->restLocal.push_back(
-                            compose(sk->inverseBind[static_cast<size_t>(parent)], world));
                         sk->depth.push_back(sk->depth[parent] + 1);
                     } else {
-                        sk->restLocal.push_back(world);
                         sk->depth.push_back(0);
                     }
                     sk->parent.push_back(parent);
-                    sk->inverseBind.push_back(rigidInverse(world));
-                    sk->restWorld.push_back(world);
+                    sk->restWorld.push_back(frameOf(st, base));
                     sk->length.push_back(static_cast<float>(len));
                     sk->radiusBase.push_back(r);
                     sk->radiusTip.push_back(r);

@@ -72,13 +72,9 @@ inline Plant chainPlant(int bones, float segment = 1.0f) {
     Skeleton& s = p.skeleton;
     for (int b = 0; b < bones; ++b) {
         s.parent.push_back(b - 1);
-        Transform local, world, inv;
-        local.m[13] = b == 0 ? 0.0f : segment;
-        world.m[13] = float(b) * segment;
-        inv.m[13] = -float(b) * segment;
-        s.restLocal.push_back(local);
+        Rigid world;
+        world.translation.y = float(b) * segment;
         s.restWorld.push_back(world);
-        s.inverseBind.push_back(inv);
         s.length.push_back(segment);
         s.radiusBase.push_back(0.1f);
         s.radiusTip.push_back(0.1f);

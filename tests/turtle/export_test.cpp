@@ -50,10 +50,10 @@ struct Sample {
         mesh = refine(cage, *r.value);
         organStart = mesh.triangleCount();
         appendMesh(mesh, testing::leafMesh(2.5f, 2, 0));
-        plant.skeleton.restLocal[1].m[0] = 0.0f;  // bone 1 turned 90 degrees about Y
-        plant.skeleton.restLocal[1].m[2] = -1.0f;
-        plant.skeleton.restLocal[1].m[8] = 1.0f;
-        plant.skeleton.restLocal[1].m[10] = 0.0f;
+        // Bones 1 and 2 turned 90 degrees about Y (so bone 2 is not turned against bone 1).
+        const float h = static_cast<float>(std::sqrt(0.5));
+        plant.skeleton.restWorld[1].rotation = Quat{0, h, 0, h};
+        plant.skeleton.restWorld[2].rotation = Quat{0, h, 0, h};
     }
     MeshExportOptions options() const {
         MeshExportOptions o;

@@ -17,6 +17,7 @@
 #include "lsystem/grammar.h"
 #include "lsystem/parse.h"
 #include "turtle/organs.h"
+#include "turtle/skeleton.h"
 #include "turtle/triangulate.h"
 #include "turtle/turtle.h"
 
@@ -43,10 +44,13 @@ Transform toTransform(const dmat4& m) {
     return t;
 }
 
-// A bone frame: +Y along `heading`, +X the part of `xHint` across it, +Z = X x Y.
+// A bone frame: +Y along `heading`, +X the part of `xHint` across it (of +Z when `xHint` is
+// along the heading), +Z = X x Y.
 dmat4 boneFrame(dvec3 base, dvec3 heading, dvec3 xHint) {
     const dvec3 y = glm::normalize(heading);
-    const dvec3 x = glm::normalize(xHint - glm::dot(xHint, y) * y);
+    dvec3 across = xHint - glm::dot(xHint, y) * y;
+    if (glm::length(across) < 1e-9) across = dvec3(0, 0, 1) - y.z * y;
+    const dvec3 x = glm::normalize(across);
     const dvec3 z = glm::cross(x, y);
     dmat4 m(1.0);
     m[0] = dvec4(x, 0), m[1] = dvec4(y, 0), m[2] = dvec4(z, 0), m[3] = dvec4(base, 1);
@@ -58,11 +62,8 @@ int addBone(Plant& plant, int parent, dvec3 base, dvec3 tip, double rBase, doubl
             int material = 0, dvec3 xHint = dvec3(1, 0, 0)) {
     Skeleton& s = plant.skeleton;
     const dmat4 world = boneFrame(base, tip - base, xHint);
-    const dmat4 local = parent < 0 ? world : glm::inverse(toMat(s.restWorld[parent])) * world;
     s.parent.push_back(parent);
-    s.restLocal.push_back(toTransform(local));
-    s.restWorld.push_back(toTransform(world));
-    s.inverseBind.push_back(toTransform(glm::inverse(world)));
+    s.restWorld.push_back(toRigid(toTransform(world)));
     s.length.push_back(float(glm::length(tip - base)));
     s.radiusBase.push_back(float(rBase));
     s.radiusTip.push_back(float(rTip));
@@ -384,7 +385,7 @@ dvec3 skinVertex(const Cage& cage, size_t v, const std::vector<dmat4>& world, co
         const float w = cage.weights[v][i];
         if (w == 0) continue;
         const int b = cage.joints[v][i];
-        out += double(w) * (world[b] * toMat(sk.inverseBind[b]) * p);
+        out += double(w) * (world[b] * toMat(toMatrix(inverse(sk.restWorld[b]))) * p);
     }
     return dvec3(out);
 }
@@ -402,7 +403,8 @@ TEST(Tubes, VertexBoundToOneBoneMovesRigidlyWithIt) {
                          glm::translate(dmat4(1.0), dvec3(0, 1, 0)) *
                          glm::rotate(dmat4(1.0), glm::radians(60.0), dvec3(0, 0, 1)) *
                          glm::translate(dmat4(1.0), dvec3(0, -1, 0));
-    std::vector<dmat4> world{toMat(sk.restWorld[0]), motion * toMat(sk.restWorld[1])};
+    std::vector<dmat4> world{toMat(toMatrix(sk.restWorld[0])),
+                             motion * toMat(toMatrix(sk.restWorld[1]))};
     std::vector<size_t> rigid;
     int still = 0;
     for (size_t v = 0; v < cage.vertexCount(); ++v) {
@@ -498,11 +500,11 @@ TEST(SmoothNormals, CylinderNormalsPointOutward) {
 
 // ---- organs -------------------------------------------------------------------------------
 
-Transform frameAt(dvec3 origin, dvec3 heading, dvec3 xHint) {
-    return toTransform(boneFrame(origin, heading, xHint));
+Rigid frameAt(dvec3 origin, dvec3 heading, dvec3 xHint) {
+    return toRigid(toTransform(boneFrame(origin, heading, xHint)));
 }
 
-void addOrgan(Plant& plant, OrganKind kind, int bone, const Transform& frame, Vec3 scale,
+void addOrgan(Plant& plant, OrganKind kind, int bone, const Rigid& frame, Vec3 scale,
               uint16_t material, std::vector<Vec3> polygon = {}, uint32_t surface = 0) {
     Organs& o = plant.organs;
     if (o.vertexStart.empty()) o.vertexStart.push_back(0);
@@ -652,7 +654,7 @@ TEST(Organs, PredefinedSurfacesArePlacedAndScaled) {
         addBone(plant, -1, dvec3(0), dvec3(0, 1, 0), 0.1, 0.1, 0);
         plant.surfaceNames = {"unused", std::string(name)};
         const dvec3 origin(0, 1, 0);
-        const Transform frame = frameAt(origin, dvec3(0, 0, 1), dvec3(1, 0, 0));  // heading +Z
+        const Rigid frame = frameAt(origin, dvec3(0, 0, 1), dvec3(1, 0, 0));  // heading +Z
         addOrgan(plant, OrganKind::Surface, 0, frame, Vec3{2, 3, 2}, 5, {}, 1);
         OrganOptions o;
         o.sideSeparation = 0;

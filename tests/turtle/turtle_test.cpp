@@ -21,6 +21,7 @@
 #include "lsystem/parse.h"
 #include "lsystem/text.h"
 #include "turtle/plant.h"
+#include "turtle/skeleton.h"
 
 namespace sylva::turtle {
 namespace {
@@ -67,6 +68,7 @@ struct D3 {
     double x, y, z;
 };
 D3 column(const Transform& t, int c) { return {t.m[c * 4], t.m[c * 4 + 1], t.m[c * 4 + 2]}; }
+D3 column(const Rigid& r, int c) { return column(toMatrix(r), c); }
 D3 basePos(const Plant& p, size_t b) { return column(p.skeleton.restWorld[b], 3); }
 D3 heading(const Plant& p, size_t b) { return column(p.skeleton.restWorld[b], 1); }
 D3 tipPos(const Plant& p, size_t b) {
@@ -122,7 +124,7 @@ TEST(TurtleGeometry, PitchAndRollFollowTheFrame) {
 
 TEST(TurtleGeometry, FrameStaysRightHandedHxLisU) {
     Plant p = plantOf("&(31)/(47)+(13)\\(71)^(5)F");
-    const Transform& t = p.skeleton.restWorld[0];
+    const Transform t = toMatrix(p.skeleton.restWorld[0]);
     D3 x = column(t, 0), y = column(t, 1), z = column(t, 2);
     // +X = -L and H x L = U means Y x Z = X.
     D3 yz{y.y * z.z - y.z * z.y, y.z * z.x - y.x * z.z, y.x * z.y - y.y * z.x};
@@ -193,32 +195,114 @@ TEST(TurtleGeometry, Fig1_24aAtN1BranchEndPoints) {
 }
 
 TEST(TurtleGeometry, TransformsAreConsistent) {
-    // restWorld = restWorld[parent] * restLocal, inverseBind * restWorld = identity.
+    // restWorld[parent] * restLocal = restWorld, inverse bind * restWorld = identity, as
+    // matrices; restLocalTransforms gives restLocal of every bone.
     Plant p = plantOf("F[&(30)F/(20)F[^(40)F]-F]\\(60)F+F");
     const Skeleton& k = p.skeleton;
+    ASSERT_EQ(k.size(), 7u);
+    std::vector<Rigid> local;
+    std::vector<Transform> ib;
+    restLocalTransforms(k, local);
+    inverseBindMatrices(k, ib);
+    ASSERT_EQ(local.size(), k.size());
+    ASSERT_EQ(ib.size(), k.size());
     for (size_t b = 0; b < k.size(); ++b) {
-        const Transform& w = k.restWorld[b];
-        const Transform& ib = k.inverseBind[b];
-        for (int r = 0; r < 3; ++r)
+        const Transform w = toMatrix(k.restWorld[b]);
+        const Transform l = toMatrix(restLocal(k, b));
+        EXPECT_EQ(toMatrix(local[b]).m, l.m) << "bone " << b;
+        const Transform pw = k.parent[b] < 0 ? Transform{} : toMatrix(k.restWorld[k.parent[b]]);
+        for (int r = 0; r < 4; ++r)
             for (int c = 0; c < 4; ++c) {
                 double v = 0, comp = 0;
-                for (int j = 0; j < 4; ++j) v += ib.m[j * 4 + r] * w.m[c * 4 + j];
-                EXPECT_NEAR(v, r == c ? 1 : 0, kTol) << "bone " << b;
-                if (k.parent[b] < 0) {
-                    comp = k.restLocal[b].m[c * 4 + r];
-                } else {
-                    const Transform& pw = k.restWorld[k.parent[b]];
-                    for (int j = 0; j < 4; ++j)
-                        comp += pw.m[j * 4 + r] * k.restLocal[b].m[c * 4 + j];
+                for (int j = 0; j < 4; ++j) {
+                    v += ib[b].m[j * 4 + r] * w.m[c * 4 + j];
+                    comp += pw.m[j * 4 + r] * l.m[c * 4 + j];
                 }
+                EXPECT_NEAR(v, r == c ? 1 : 0, kTol) << "bone " << b;
                 EXPECT_NEAR(comp, w.m[c * 4 + r], kTol) << "bone " << b;
             }
+        EXPECT_EQ(ib[b].m[3], 0.0f);  // exactly affine, as glTF requires
+        EXPECT_EQ(ib[b].m[15], 1.0f);
     }
+}
+
+TEST(TurtleGeometry, RestLocalOfATurnIsAQuarterTurnAboutU) {
+    // F+F at 90 degrees: bone 1 starts one up from bone 0 and is turned 90 degrees about U
+    // (+Z): relative to bone 0 (identity at the origin) its rest transform is the quaternion
+    // (0, 0, sin 45, cos 45) with translation (0, 1, 0); its inverse bind matrix sends its
+    // base (0, 1, 0) to the origin and its tip (-1, 1, 0) to (0, 1, 0) in bone space.
+    Plant p = plantOf("F+F", "angle increment: 90\n");
+    ASSERT_EQ(p.skeleton.size(), 2u);
+    const double h = std::sqrt(0.5);
+    const Rigid l = restLocal(p.skeleton, 1);
+    EXPECT_NEAR(l.rotation.x, 0, kTol);
+    EXPECT_NEAR(l.rotation.y, 0, kTol);
+    EXPECT_NEAR(l.rotation.z, h, kTol);
+    EXPECT_NEAR(l.rotation.w, h, kTol);
+    EXPECT_NEAR(l.translation.x, 0, kTol);
+    EXPECT_NEAR(l.translation.y, 1, kTol);
+    EXPECT_NEAR(l.translation.z, 0, kTol);
+    const Rigid root = restLocal(p.skeleton, 0);  // a root's local transform is its world one
+    EXPECT_EQ(root.rotation.w, p.skeleton.restWorld[0].rotation.w);
+    EXPECT_EQ(root.translation.y, p.skeleton.restWorld[0].translation.y);
+    const Rigid inv = inverse(p.skeleton.restWorld[1]);
+    const Vec3 base = transformPoint(inv, Vec3{0, 1, 0}), tip = transformPoint(inv, {-1, 1, 0});
+    EXPECT_VEC_NEAR((D3{base.x, base.y, base.z}), 0, 0, 0, kTol);
+    EXPECT_VEC_NEAR((D3{tip.x, tip.y, tip.z}), 0, 1, 0, kTol);
+}
+
+TEST(RigidTransforms, ComposeInverseAndMatricesAgree) {
+    // a: 90 degrees about Z, then (1, 2, 3); b: 90 degrees about X, then (0, 0, 1).
+    const float h = static_cast<float>(std::sqrt(0.5));
+    const Rigid a{Quat{0, 0, h, h}, Vec3{1, 2, 3}};
+    const Rigid b{Quat{h, 0, 0, h}, Vec3{0, 0, 1}};
+    // b sends (0, 1, 0) to (0, 0, 1) + (0, 0, 1) = (0, 0, 2); a sends that to (1, 2, 5).
+    const Vec3 v = transformPoint(compose(a, b), Vec3{0, 1, 0});
+    EXPECT_VEC_NEAR((D3{v.x, v.y, v.z}), 1, 2, 5, kTol);
+    const Vec3 r = rotate(a.rotation, Vec3{1, 0, 0});  // X turns to Y
+    EXPECT_VEC_NEAR((D3{r.x, r.y, r.z}), 0, 1, 0, kTol);
+    const Vec3 back = transformPoint(inverse(a), Vec3{1, 3, 3});  // (0,1,0) rotated to (-1,0,0)
+    EXPECT_VEC_NEAR((D3{back.x, back.y, back.z}), 1, 0, 0, kTol);
+    // The matrix of a: columns Y, -X, Z and the translation.
+    const Transform m = toMatrix(a);
+    EXPECT_VEC_NEAR(column(m, 0), 0, 1, 0, kTol);
+    EXPECT_VEC_NEAR(column(m, 1), -1, 0, 0, kTol);
+    EXPECT_VEC_NEAR(column(m, 2), 0, 0, 1, kTol);
+    EXPECT_VEC_NEAR(column(m, 3), 1, 2, 3, kTol);
+    EXPECT_EQ(m.m[15], 1.0f);
+    // And back: toRigid recovers the quaternion (w >= 0) and the translation.
+    const Rigid a2 = toRigid(m);
+    EXPECT_NEAR(a2.rotation.z, h, kTol);
+    EXPECT_NEAR(a2.rotation.w, h, kTol);
+    EXPECT_NEAR(a2.rotation.x, 0, kTol);
+    EXPECT_EQ(a2.translation.z, 3.0f);
+    // A half turn about Y (trace -1: Shepperd's second branch).
+    Transform half;
+    half.m[0] = -1, half.m[10] = -1;
+    const Rigid hy = toRigid(half);
+    EXPECT_NEAR(std::fabs(hy.rotation.y), 1, kTol);
+    EXPECT_NEAR(hy.rotation.w, 0, kTol);
+}
+
+TEST(TurtleSkeleton, StoresFiftySixBytesABone) {
+    // What makes a million-bone plant cheap to build (issue 3: under 0.1 s): one 28-byte rigid
+    // rest transform and eight small per-bone values; nothing per bone is derived and stored.
+    Plant p = plantOf("FFF[+F]F");
+    const Skeleton& k = p.skeleton;
+    ASSERT_EQ(k.size(), 5u);
+    EXPECT_EQ(sizeof(Rigid), 28u);
+    const size_t perBone = sizeof(k.parent[0]) + sizeof(k.restWorld[0]) + sizeof(k.length[0]) +
+                           sizeof(k.radiusBase[0]) + sizeof(k.radiusTip[0]) +
+                           sizeof(k.order[0]) + sizeof(k.depth[0]) + sizeof(k.material[0]) +
+                           sizeof(k.module[0]);
+    EXPECT_EQ(perBone, 56u);
+    EXPECT_EQ(k.restWorld.size(), k.size());
+    EXPECT_EQ(k.module.size(), k.size());
 }
 
 TEST(TurtleGeometry, DollarRollsLHorizontal) {
     Plant p = plantOf("&(30)/(50)+(20)$F");
-    const Transform& t = p.skeleton.restWorld[0];
+    const Transform t = toMatrix(p.skeleton.restWorld[0]);
     D3 x = column(t, 0), z = column(t, 2);
     EXPECT_NEAR(x.y, 0, kTol);  // L = -X is horizontal
     EXPECT_GT(z.y, 0);          // U points up
@@ -404,7 +488,7 @@ TEST(TurtleOrgans, AttachToTheCurrentBone) {
     EXPECT_NEAR(o.scale[4].z, 3, kTol);  // ~l(3)
     ASSERT_EQ(p.surfaceNames, (std::vector<std::string>{"l"}));
     EXPECT_EQ(o.surface[4], 0u);
-    EXPECT_NEAR(o.frame[2].m[13], 2, kTol);  // drawn at the tip of bone 1
+    EXPECT_NEAR(o.frame[2].translation.y, 2, kTol);  // drawn at the tip of bone 1
     // f inside the polygon does not cut the skeleton.
     EXPECT_EQ(p.skeleton.parent, (std::vector<int32_t>{-1, 0}));
 }
