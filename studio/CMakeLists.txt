@@ -13,16 +13,23 @@ endif()
 configure_file(default_tree.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/studio/default_tree.h"
                @ONLY)
 
-add_executable(sylva
-    main.cpp
-    expand_command.cpp
-    mesh_command.cpp
-    render_command.cpp
+# The parts of the program that tests also link: building plants, scene files, grammar input.
+add_library(sylva_studio STATIC
     plant_build.cpp
     scene_file.cpp
     memory.cpp
     grammar_input.cpp
 )
-target_include_directories(sylva PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
-target_link_libraries(sylva PRIVATE sylva_lsystem sylva_turtle sylva_render CLI11::CLI11
-                      tomlplusplus::tomlplusplus fmt::fmt)
+target_include_directories(sylva_studio PUBLIC ${SYLVA_ROOT_INCLUDE}
+                           PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_link_libraries(sylva_studio
+    PUBLIC sylva_lsystem sylva_turtle sylva_render
+    PRIVATE tomlplusplus::tomlplusplus fmt::fmt)
+
+add_executable(sylva
+    main.cpp
+    expand_command.cpp
+    mesh_command.cpp
+    render_command.cpp
+)
+target_link_libraries(sylva PRIVATE sylva_studio CLI11::CLI11 fmt::fmt)

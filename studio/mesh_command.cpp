@@ -69,9 +69,9 @@ int runMesh(const MeshOptions& o) {
     auto t = std::chrono::steady_clock::now();
     turtle::MeshExportOptions exportOptions;
     exportOptions.organTriangleStart = b.organTriangleStart;
-    std::vector<lsys::Diagnostic> e =
-        ext == ".obj" ? turtle::writeObj(out, b.plant, b.mesh, exportOptions)
-                      : turtle::writeGltf(out, b.plant, b.mesh, exportOptions);
+    std::vector<lsys::Diagnostic> e = ext == ".obj"
+                                          ? turtle::writeObj(out, b.plant, b.mesh, exportOptions)
+                                          : turtle::writeGltf(out, b.plant, b.mesh, exportOptions);
     if (!e.empty()) {
         printDiagnostics(e);
         return kExitRuntime;
@@ -84,9 +84,9 @@ int runMesh(const MeshOptions& o) {
         text += fmt::format("bones: {}\n", b.plant.skeleton.size());
         text += fmt::format("organs: {}\n", b.plant.organs.size());
         text += fmt::format("cage: {} vertices, {} faces\n", b.cageVertices, b.cageFaces);
-        text += fmt::format("mesh: {} vertices, {} triangles ({} on organs)\n",
-                            b.mesh.vertexCount(), b.mesh.triangleCount(),
-                            b.mesh.triangleCount() - b.organTriangleStart);
+        text +=
+            fmt::format("mesh: {} vertices, {} triangles ({} on organs)\n", b.mesh.vertexCount(),
+                        b.mesh.triangleCount(), b.mesh.triangleCount() - b.organTriangleStart);
         double total = 0;
         for (const auto& [stage, seconds] : times) {
             text += fmt::format("{}: {:.3f} ms\n", stage, seconds * 1e3);

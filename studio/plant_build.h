@@ -20,7 +20,7 @@ using StageTimes = std::vector<std::pair<std::string, double>>;
 
 /// What to build and the limits to build it within.
 struct PlantRequest {
-    std::string file;         ///< the grammar file; empty: the built-in default plant
+    std::string file;                    ///< the grammar file; empty: the built-in default plant
     std::optional<int> steps;            ///< overrides the grammar's derivation length
     std::optional<uint64_t> seed;        ///< overrides the grammar's seed
     int subdiv = 2;                      ///< Catmull-Clark level of the tubes
@@ -37,10 +37,10 @@ struct PlantRequest {
 /// A built plant: the skeleton and organs, and the one mesh of tubes then organs.
 struct BuiltPlant {
     turtle::Plant plant;
-    turtle::SkinnedMesh mesh;        ///< refined tubes, then the organs
-    size_t organTriangleStart = 0;   ///< the first organ triangle of `mesh`
-    size_t cageVertices = 0;         ///< vertices of the tube cage before refinement
-    size_t cageFaces = 0;            ///< faces of the tube cage
+    turtle::SkinnedMesh mesh;       ///< refined tubes, then the organs
+    size_t organTriangleStart = 0;  ///< the first organ triangle of `mesh`
+    size_t cageVertices = 0;        ///< vertices of the tube cage before refinement
+    size_t cageFaces = 0;           ///< faces of the tube cage
 };
 
 /// The outcome of buildPlant: the plant, or the exit status to stop with.

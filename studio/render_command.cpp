@@ -88,7 +88,7 @@ std::string seconds(double s) {
 // The progress bar on a terminal: `rendering [######------]  42%  1.2 s elapsed, 1.6 s left`,
 // redrawn at most ten times a second.
 class ProgressBar {
-public:
+  public:
     explicit ProgressBar(bool enabled) : enabled_(enabled) {}
     bool update(double fraction) {
         if (gInterrupted.load()) return false;
@@ -100,10 +100,10 @@ public:
         drawn_ = true;
         constexpr int kWidth = 30;
         const int filled = std::clamp(int(std::lround(fraction * kWidth)), 0, kWidth);
-        std::string line = fmt::format("\rrendering [{}{}] {:3}%  {} elapsed",
-                                       std::string(size_t(filled), '#'),
-                                       std::string(size_t(kWidth - filled), '-'),
-                                       int(std::floor(fraction * 100)), seconds(elapsed));
+        std::string line =
+            fmt::format("\rrendering [{}{}] {:3}%  {} elapsed", std::string(size_t(filled), '#'),
+                        std::string(size_t(kWidth - filled), '-'), int(std::floor(fraction * 100)),
+                        seconds(elapsed));
         if (fraction > 0.02 && fraction < 1)
             line += fmt::format(", {} left", seconds(elapsed * (1 - fraction) / fraction));
         line += "\033[K";
@@ -116,7 +116,7 @@ public:
         if (enabled_ && drawn_) std::fputs("\r\033[K", stderr);
     }
 
-private:
+  private:
     using Clock = std::chrono::steady_clock;
     bool enabled_;
     bool drawn_ = false;
@@ -173,7 +173,8 @@ bool applyOptions(const RenderOptions& o, SceneFile& scene) {
         }
     }
     if (o.sun) {
-        static const std::regex kSun(R"(\s*([-+]?[0-9]*\.?[0-9]+)\s*,\s*([-+]?[0-9]*\.?[0-9]+)\s*)");
+        static const std::regex kSun(
+            R"(\s*([-+]?[0-9]*\.?[0-9]+)\s*,\s*([-+]?[0-9]*\.?[0-9]+)\s*)");
         std::smatch m;
         if (!std::regex_match(*o.sun, m, kSun)) {
             printError("--sun", fmt::format("'{}' is not AZIMUTH,ELEVATION in degrees (e.g. "
@@ -243,8 +244,9 @@ int runRender(const RenderOptions& o) {
         return kExitInput;
     }
     if (scene.settings.aovs && *format.value != render::ImageFormat::Exr) {
-        printError(scene.output, "--aovs (depth, normal and bone id channels) needs an .exr "
-                                 "output");
+        printError(scene.output,
+                   "--aovs (depth, normal and bone id channels) needs an .exr "
+                   "output");
         return kExitInput;
     }
     if (std::vector<lsys::Diagnostic> e = render::checkWritable(scene.output); !e.empty()) {
@@ -284,15 +286,16 @@ int runRender(const RenderOptions& o) {
             return kExitRuntime;
         }
         const float aspect = float(scene.settings.width) / float(scene.settings.height);
-        camera = render::frameView(scene.camera.view, scene.camera.projection, bounds, aspect,
-                                   scene.camera.margin, scene.camera.camera.fovY);
+        camera =
+            render::frameView(scene.camera.view, scene.camera.projection, world.framingPoints(),
+                              aspect, scene.camera.margin, scene.camera.camera.fovY);
     }
     // 3. The render, with a progress bar on a terminal.
     ProgressBar bar(!o.quiet && isatty(STDERR_FILENO));
     render::RenderStats stats;
-    lsys::Result<render::Image> image =
-        render::render(world, camera, scene.environment, scene.palette, scene.settings,
-                       [&bar](double fraction) { return bar.update(fraction); }, &stats);
+    lsys::Result<render::Image> image = render::render(
+        world, camera, scene.environment, scene.palette, scene.settings,
+        [&bar](double fraction) { return bar.update(fraction); }, &stats);
     bar.clear();
     if (gInterrupted.load()) {
         printError(scene.output, "interrupted; no image written");
@@ -304,8 +307,8 @@ int runRender(const RenderOptions& o) {
     }
     render::WriteOptions writeOptions;
     writeOptions.exposure = scene.exposure;
-    if (std::vector<lsys::Diagnostic> e = render::writeImage(scene.output, *image.value,
-                                                             writeOptions);
+    if (std::vector<lsys::Diagnostic> e =
+            render::writeImage(scene.output, *image.value, writeOptions);
         !e.empty()) {
         for (lsys::Diagnostic& d : e)
             if (d.file.empty()) d.file = scene.output;
@@ -324,8 +327,7 @@ int runRender(const RenderOptions& o) {
                                "({} rays); {:.2f} s in all\n",
                                scene.output, scene.settings.width, scene.settings.height,
                                scene.settings.spp, where, stats.seconds,
-                               stats.seconds > 0 ? double(stats.rays()) / stats.seconds / 1e6
-                                                 : 0.0,
+                               stats.seconds > 0 ? double(stats.rays()) / stats.seconds / 1e6 : 0.0,
                                grouped(stats.rays()), total)
                        .c_str(),
                    stderr);
@@ -347,8 +349,7 @@ void addRenderCommand(CLI::App& app, std::function<int()>& run) {
         ->check(CLI::Range(0, 1000000000));
     cmd->add_option("--seed", o->seed, "Random seed of the grammar (overrides its 'seed:')");
     cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT (default 1280x720)");
-    cmd->add_option("--spp", o->spp, "Samples per pixel (default 16)")
-        ->check(CLI::Range(1, 1 << 20));
+    cmd->add_option("--spp", o->spp, "Samples per pixel (default 16)")->check(CLI::Range(1, 65536));
     cmd->add_option("--camera", o->camera,
                     "View framed on the scene: three-quarter (default), front, side, top, or "
                     "ortho- before any of them");
@@ -358,13 +359,15 @@ void addRenderCommand(CLI::App& app, std::function<int()>& run) {
     cmd->add_flag("--no-ground", o->noGround, "No ground plane: a transparent background");
     cmd->add_flag("--aovs", o->aovs,
                   "Add depth, normal and bone id channels (needs an .exr output)");
-    cmd->add_option("--bounces", o->bounces, "Diffuse bounces of indirect light, 0 or 1 "
-                                             "(default 0)")
+    cmd->add_option("--bounces", o->bounces,
+                    "Diffuse bounces of indirect light, 0 or 1 "
+                    "(default 0)")
         ->check(CLI::Range(0, 1));
     cmd->add_option("--threads", o->threads, "Render threads (default 0: every core)")
         ->check(CLI::Range(0, 4096));
-    cmd->add_option("--subdiv", o->subdiv, "Catmull-Clark subdivision level of the tubes "
-                                           "(default 2)")
+    cmd->add_option("--subdiv", o->subdiv,
+                    "Catmull-Clark subdivision level of the tubes "
+                    "(default 2)")
         ->check(CLI::Range(0, turtle::kMaxSubdivisionLevel));
     cmd->add_option("--sides", o->sides, "Vertices around each tube ring (default 8)")
         ->check(CLI::Range(3, 64));

@@ -5,7 +5,6 @@
 #include "studio/scene_file.h"
 
 #include <fmt/format.h>
-
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -26,16 +25,26 @@ using render::Vec3;
 
 const char* typeName(toml::node_type t) {
     switch (t) {
-        case toml::node_type::table: return "a table";
-        case toml::node_type::array: return "an array";
-        case toml::node_type::string: return "a string";
-        case toml::node_type::integer: return "an integer";
-        case toml::node_type::floating_point: return "a floating-point number";
-        case toml::node_type::boolean: return "a boolean";
-        case toml::node_type::date: return "a date";
-        case toml::node_type::time: return "a time";
-        case toml::node_type::date_time: return "a date-time";
-        default: return "nothing";
+        case toml::node_type::table:
+            return "a table";
+        case toml::node_type::array:
+            return "an array";
+        case toml::node_type::string:
+            return "a string";
+        case toml::node_type::integer:
+            return "an integer";
+        case toml::node_type::floating_point:
+            return "a floating-point number";
+        case toml::node_type::boolean:
+            return "a boolean";
+        case toml::node_type::date:
+            return "a date";
+        case toml::node_type::time:
+            return "a time";
+        case toml::node_type::date_time:
+            return "a date-time";
+        default:
+            return "nothing";
     }
 }
 
@@ -56,7 +65,7 @@ size_t editDistance(std::string_view a, std::string_view b) {
 
 // Collects diagnostics and reads typed values, reporting at the value's position.
 class Reader {
-public:
+  public:
     Reader(std::string name, const std::string& text) : name_(std::move(name)) {
         std::istringstream in(text);
         for (std::string line; std::getline(in, line);) {
@@ -113,8 +122,8 @@ public:
         return std::nullopt;
     }
     // A number in [lo, hi] (either bound may be infinite).
-    std::optional<float> numberIn(const toml::node& n, std::string_view what, double lo,
-                                  double hi, std::string_view range) {
+    std::optional<float> numberIn(const toml::node& n, std::string_view what, double lo, double hi,
+                                  std::string_view range) {
         std::optional<double> v = number(n, what);
         if (!v) return std::nullopt;
         if (*v < lo || *v > hi) {
@@ -152,10 +161,11 @@ public:
                              double hi = HUGE_VAL, std::string_view range = "") {
         const toml::array* a = n.as_array();
         if (!a || a->size() != 3) {
-            if (!a) wrongType(n, what, "an array of three numbers");
+            if (!a)
+                wrongType(n, what, "an array of three numbers");
             else
-                error(n.source(), fmt::format("{} must be an array of three numbers, not {}",
-                                              what, a->size()));
+                error(n.source(),
+                      fmt::format("{} must be an array of three numbers, not {}", what, a->size()));
             return std::nullopt;
         }
         float c[3];
@@ -167,8 +177,10 @@ public:
             } else {
                 v = numberIn((*a)[i], what, lo, hi, range);
             }
-            if (v) c[i] = *v;
-            else ok = false;
+            if (v)
+                c[i] = *v;
+            else
+                ok = false;
         }
         if (!ok) return std::nullopt;
         return Vec3{c[0], c[1], c[2]};
@@ -179,7 +191,7 @@ public:
         return nullptr;
     }
 
-private:
+  private:
     std::string name_;
     std::vector<std::string> lines_;
     std::vector<lsys::Diagnostic> errors_;
@@ -197,15 +209,15 @@ struct Parser {
     fs::path baseDir;
     SceneFile scene;
     // Where things were given, for the checks across keys.
-    std::optional<toml::source_region> viewAt, positionAt, targetAt, marginAt, heightAt,
-        fovAt, projectionAt, upAt;
+    std::optional<toml::source_region> viewAt, positionAt, targetAt, marginAt, heightAt, fovAt,
+        projectionAt, upAt;
     std::vector<std::pair<std::string, toml::source_region>> instancePlantNames;
 
     void plant(const toml::table& t, ScenePlant& p, bool several) {
-        static const std::vector<std::string_view> keys = {std::string_view("name"), std::string_view("grammar"),
-                                      std::string_view("steps"), std::string_view("seed"),
-                                      std::string_view("subdiv"), std::string_view("sides"),
-                                      std::string_view("width_scale")};
+        static const std::vector<std::string_view> keys = {
+            std::string_view("name"),       std::string_view("grammar"), std::string_view("steps"),
+            std::string_view("seed"),       std::string_view("subdiv"),  std::string_view("sides"),
+            std::string_view("width_scale")};
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
             if (key == "name") {
@@ -215,8 +227,9 @@ struct Parser {
                     fs::path path = fs::path(*g).is_absolute() ? fs::path(*g) : baseDir / *g;
                     std::error_code ec;
                     if (g->empty()) {
-                        r.error(v.source(), "plant.grammar is empty (leave it out for the "
-                                            "built-in default tree)");
+                        r.error(v.source(),
+                                "plant.grammar is empty (leave it out for the "
+                                "built-in default tree)");
                     } else if (!fs::is_regular_file(path, ec)) {
                         r.error(v.source(), fmt::format("no such grammar file: {}",
                                                         path.lexically_normal().string()));
@@ -236,8 +249,8 @@ struct Parser {
             } else if (key == "width_scale") {
                 std::optional<double> s = r.number(v, "plant.width_scale");
                 if (s && *s <= 0)
-                    r.error(v.source(), fmt::format("plant.width_scale must be positive, not {}",
-                                                    *s));
+                    r.error(v.source(),
+                            fmt::format("plant.width_scale must be positive, not {}", *s));
                 else
                     set(p.request.widthScale, s);
             } else {
@@ -250,10 +263,10 @@ struct Parser {
 
     void camera(const toml::table& t) {
         static const std::vector<std::string_view> keys = {
-            std::string_view("view"),   std::string_view("projection"),
+            std::string_view("view"),     std::string_view("projection"),
             std::string_view("position"), std::string_view("target"),
-            std::string_view("up"),     std::string_view("fov"),
-            std::string_view("height"), std::string_view("margin")};
+            std::string_view("up"),       std::string_view("fov"),
+            std::string_view("height"),   std::string_view("margin")};
         SceneCamera& c = scene.camera;
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
@@ -294,12 +307,10 @@ struct Parser {
                 set(c.camera.up, r.vec3(v, "camera.up"));
             } else if (key == "fov") {
                 fovAt = v.source();
-                set(c.camera.fovY,
-                    r.numberIn(v, "camera.fov", 1, 170, "from 1 to 170 degrees"));
+                set(c.camera.fovY, r.numberIn(v, "camera.fov", 1, 170, "from 1 to 170 degrees"));
             } else if (key == "height") {
                 heightAt = v.source();
-                set(c.camera.height, r.numberIn(v, "camera.height", 1e-6, HUGE_VAL,
-                                                "positive"));
+                set(c.camera.height, r.numberIn(v, "camera.height", 1e-6, HUGE_VAL, "positive"));
             } else if (key == "margin") {
                 marginAt = v.source();
                 set(c.margin, r.numberIn(v, "camera.margin", 0, 0.45, "from 0 to 0.45"));
@@ -312,13 +323,15 @@ struct Parser {
             c.explicitPlacement = true;
             const toml::source_region& at = positionAt ? *positionAt : *targetAt;
             if (viewAt)
-                r.error(*viewAt, "camera.view frames the scene by itself: leave it out when "
-                                 "the camera's position and target are given");
+                r.error(*viewAt,
+                        "camera.view frames the scene by itself: leave it out when "
+                        "the camera's position and target are given");
             if (!positionAt) r.error(at, "camera.target needs camera.position");
             if (!targetAt) r.error(at, "camera.position needs camera.target");
             if (marginAt)
-                r.error(*marginAt, "camera.margin is for a framed view (camera.view), not an "
-                                   "explicit camera");
+                r.error(*marginAt,
+                        "camera.margin is for a framed view (camera.view), not an "
+                        "explicit camera");
             const Vec3 d{c.camera.target.x - c.camera.position.x,
                          c.camera.target.y - c.camera.position.y,
                          c.camera.target.z - c.camera.position.z};
@@ -328,13 +341,14 @@ struct Parser {
             const double xl = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
             if (positionAt && targetAt && dl == 0)
                 r.error(*targetAt, "camera.target is the camera's position");
-            else if (positionAt && targetAt && xl <= 1e-6 * dl * std::sqrt(u.x * u.x +
-                                                                           u.y * u.y + u.z * u.z))
+            else if (positionAt && targetAt &&
+                     xl <= 1e-6 * dl * std::sqrt(u.x * u.x + u.y * u.y + u.z * u.z))
                 r.error(upAt ? *upAt : *targetAt,
                         "camera.up is parallel to the view direction (or zero)");
             if (c.camera.projection == P::Perspective && heightAt)
-                r.error(*heightAt, "camera.height is for an orthographic camera "
-                                   "(projection = \"orthographic\")");
+                r.error(*heightAt,
+                        "camera.height is for an orthographic camera "
+                        "(projection = \"orthographic\")");
             if (c.camera.projection == P::Orthographic && fovAt)
                 r.error(*fovAt, "camera.fov is for a perspective camera");
         } else {
@@ -353,23 +367,22 @@ struct Parser {
     }
 
     void sun(const toml::table& t) {
-        static const std::vector<std::string_view> keys = {std::string_view("azimuth"), std::string_view("elevation"),
-                                      std::string_view("angular_radius"),
-                                      std::string_view("intensity"), std::string_view("color")};
+        static const std::vector<std::string_view> keys = {
+            std::string_view("azimuth"), std::string_view("elevation"),
+            std::string_view("angular_radius"), std::string_view("intensity"),
+            std::string_view("color")};
         render::Sun& s = scene.environment.sun;
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
             if (key == "azimuth")
                 set(s.azimuth, r.numberIn(v, "sun.azimuth", -360, 360, "from -360 to 360 degrees"));
             else if (key == "elevation")
-                set(s.elevation,
-                    r.numberIn(v, "sun.elevation", -90, 90, "from -90 to 90 degrees"));
+                set(s.elevation, r.numberIn(v, "sun.elevation", -90, 90, "from -90 to 90 degrees"));
             else if (key == "angular_radius")
-                set(s.angularRadius, r.numberIn(v, "sun.angular_radius", 0, 45,
-                                                "from 0 to 45 degrees"));
+                set(s.angularRadius,
+                    r.numberIn(v, "sun.angular_radius", 0, 45, "from 0 to 45 degrees"));
             else if (key == "intensity")
-                set(s.intensity,
-                    r.numberIn(v, "sun.intensity", 0, HUGE_VAL, "zero or positive"));
+                set(s.intensity, r.numberIn(v, "sun.intensity", 0, HUGE_VAL, "zero or positive"));
             else if (key == "color")
                 set(s.color, r.vec3(v, "sun.color", 0, HUGE_VAL, "zero or positive"));
             else
@@ -378,17 +391,19 @@ struct Parser {
     }
 
     void sky(const toml::table& t) {
-        static const std::vector<std::string_view> keys = {std::string_view("kind"), std::string_view("zenith"),
-                                      std::string_view("horizon"),
-                                      std::string_view("intensity")};
+        static const std::vector<std::string_view> keys = {
+            std::string_view("kind"), std::string_view("zenith"), std::string_view("horizon"),
+            std::string_view("intensity")};
         render::Sky& s = scene.environment.sky;
         std::optional<toml::source_region> zenithAt;
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
             if (key == "kind") {
                 if (std::optional<std::string> kind = r.string(v, "sky.kind")) {
-                    if (*kind == "gradient") s.kind = render::Sky::Kind::Gradient;
-                    else if (*kind == "constant") s.kind = render::Sky::Kind::Constant;
+                    if (*kind == "gradient")
+                        s.kind = render::Sky::Kind::Gradient;
+                    else if (*kind == "constant")
+                        s.kind = render::Sky::Kind::Constant;
                     else
                         r.error(v.source(), fmt::format("sky.kind must be \"gradient\" or "
                                                         "\"constant\", not \"{}\"",
@@ -400,20 +415,21 @@ struct Parser {
             } else if (key == "horizon") {
                 set(s.horizon, r.vec3(v, "sky.horizon", 0, HUGE_VAL, "zero or positive"));
             } else if (key == "intensity") {
-                set(s.intensity,
-                    r.numberIn(v, "sky.intensity", 0, HUGE_VAL, "zero or positive"));
+                set(s.intensity, r.numberIn(v, "sky.intensity", 0, HUGE_VAL, "zero or positive"));
             } else {
                 r.unknownKey(k, "[sky]", keys);
             }
         }
         if (zenithAt && s.kind == render::Sky::Kind::Constant)
-            r.error(*zenithAt, "sky.zenith is not used by a constant sky (its radiance is "
-                               "sky.horizon)");
+            r.error(*zenithAt,
+                    "sky.zenith is not used by a constant sky (its radiance is "
+                    "sky.horizon)");
     }
 
     void ground(const toml::table& t) {
-        static const std::vector<std::string_view> keys = {std::string_view("enabled"), std::string_view("height"),
-                                      std::string_view("color")};
+        static const std::vector<std::string_view> keys = {
+            std::string_view("enabled"), std::string_view("height"), std::string_view("color"),
+            std::string_view("variation"), std::string_view("haze_distance")};
         render::Ground& g = scene.environment.ground;
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
@@ -423,6 +439,10 @@ struct Parser {
                 set(g.height, r.number(v, "ground.height"));
             else if (key == "color")
                 set(g.color, r.vec3(v, "ground.color", 0, 1, "from 0 to 1 (an albedo)"));
+            else if (key == "variation")
+                set(g.variation, r.numberIn(v, "ground.variation", 0, 1, "from 0 to 1"));
+            else if (key == "haze_distance")
+                set(g.hazeDistance, r.number(v, "ground.haze_distance"));
             else
                 r.unknownKey(k, "[ground]", keys);
         }
@@ -430,11 +450,9 @@ struct Parser {
 
     void renderTable(const toml::table& t) {
         static const std::vector<std::string_view> keys = {
-            std::string_view("size"),    std::string_view("width"),
-            std::string_view("height"),  std::string_view("spp"),
-            std::string_view("bounces"), std::string_view("exposure"),
-            std::string_view("output"),  std::string_view("threads"),
-            std::string_view("aovs")};
+            std::string_view("size"),   std::string_view("width"),   std::string_view("height"),
+            std::string_view("spp"),    std::string_view("bounces"), std::string_view("exposure"),
+            std::string_view("output"), std::string_view("threads"), std::string_view("aovs")};
         render::RenderSettings& s = scene.settings;
         std::optional<toml::source_region> sizeAt, sideAt;
         const int64_t maxSide = render::kMaxImageSide;
@@ -444,7 +462,8 @@ struct Parser {
                 sizeAt = v.source();
                 const toml::array* a = v.as_array();
                 if (!a || a->size() != 2) {
-                    if (!a) r.wrongType(v, "render.size", "an array [width, height]");
+                    if (!a)
+                        r.wrongType(v, "render.size", "an array [width, height]");
                     else
                         r.error(v.source(), fmt::format("render.size must be [width, height], "
                                                         "not {} values",
@@ -460,7 +479,7 @@ struct Parser {
                 sideAt = v.source();
                 set(s.height, r.integer(v, "render.height", 1, maxSide));
             } else if (key == "spp") {
-                set(s.spp, r.integer(v, "render.spp", 1, 1 << 20));
+                set(s.spp, r.integer(v, "render.spp", 1, 65536));
             } else if (key == "bounces") {
                 set(s.bounces, r.integer(v, "render.bounces", 0, 1));
             } else if (key == "exposure") {
@@ -487,12 +506,14 @@ struct Parser {
             }
         }
         if (sizeAt && sideAt)
-            r.error(*sideAt, "render.width and render.height repeat render.size: give one or "
-                             "the other");
+            r.error(*sideAt,
+                    "render.width and render.height repeat render.size: give one or "
+                    "the other");
     }
 
     void materials(const toml::table& t) {
-        static const std::vector<std::string_view> keys = {std::string_view("bark"), std::string_view("leaf")};
+        static const std::vector<std::string_view> keys = {std::string_view("bark"),
+                                                           std::string_view("leaf")};
         const render::Palette defaults = render::defaultPalette();
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
@@ -528,9 +549,9 @@ struct Parser {
     }
 
     void material(const toml::table& t, const std::string& what, render::Material& m) {
-        static const std::vector<std::string_view> keys = {std::string_view("color"), std::string_view("specular"),
-                                      std::string_view("roughness"),
-                                      std::string_view("translucency")};
+        static const std::vector<std::string_view> keys = {
+            std::string_view("color"), std::string_view("specular"), std::string_view("roughness"),
+            std::string_view("translucency")};
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
             const std::string name = fmt::format("{}.{}", what, key);
@@ -548,9 +569,9 @@ struct Parser {
     }
 
     void instance(const toml::table& t, size_t index) {
-        static const std::vector<std::string_view> keys = {std::string_view("plant"),
-                                      std::string_view("translation"),
-                                      std::string_view("rotation"), std::string_view("scale")};
+        static const std::vector<std::string_view> keys = {
+            std::string_view("plant"), std::string_view("translation"),
+            std::string_view("rotation"), std::string_view("scale")};
         const std::string what = fmt::format("instance[{}]", index);
         std::array<float, 3> translation{0, 0, 0}, rotation{0, 0, 0}, scale{1, 1, 1};
         std::optional<std::pair<std::string, toml::source_region>> plantName;
@@ -599,12 +620,11 @@ struct Parser {
             if (found == scene.plants.end()) {
                 std::string names;
                 for (const ScenePlant& p : scene.plants)
-                    if (!p.name.empty()) names += fmt::format("{}'{}'", names.empty() ? "" : ", ",
-                                                              p.name);
+                    if (!p.name.empty())
+                        names += fmt::format("{}'{}'", names.empty() ? "" : ", ", p.name);
                 r.error(at, fmt::format("instance[{}]: no plant is named '{}'{}", i, name,
                                         names.empty() ? " (name the plant with plant.name)"
-                                                      : fmt::format("; the plants are {}",
-                                                                    names)));
+                                                      : fmt::format("; the plants are {}", names)));
                 continue;
             }
             scene.instances[i].plant = uint32_t(found - scene.plants.begin());
@@ -613,9 +633,8 @@ struct Parser {
 
     void root(const toml::table& t) {
         static const std::vector<std::string_view> keys = {
-            std::string_view("plant"),  std::string_view("camera"),
-            std::string_view("sun"),    std::string_view("sky"),
-            std::string_view("ground"), std::string_view("render"),
+            std::string_view("plant"),     std::string_view("camera"),  std::string_view("sun"),
+            std::string_view("sky"),       std::string_view("ground"),  std::string_view("render"),
             std::string_view("materials"), std::string_view("instance")};
         for (auto&& [k, v] : t) {
             const std::string_view key = k.str();
@@ -632,9 +651,8 @@ struct Parser {
                         for (size_t j = 0; j < i; ++j)
                             if (!scene.plants[i].name.empty() &&
                                 scene.plants[i].name == scene.plants[j].name)
-                                r.error((*a)[i].source(),
-                                        fmt::format("two plants are named '{}'",
-                                                    scene.plants[i].name));
+                                r.error((*a)[i].source(), fmt::format("two plants are named '{}'",
+                                                                      scene.plants[i].name));
                     if (scene.plants.empty()) scene.plants.emplace_back();
                 } else if (const toml::table* p = r.table(v, "[plant]")) {
                     plant(*p, scene.plants.front(), false);
@@ -707,7 +725,14 @@ lsys::Result<SceneFile> parseScene(const std::string& text, const std::string& n
     }
     Parser parser(reader, baseDir);
     parser.root(table);
-    if (!reader.errors().empty()) return {std::nullopt, std::move(reader.errors())};
+    if (!reader.errors().empty()) {
+        // toml++ keeps a table's keys sorted by name; report in the order of the file.
+        std::stable_sort(reader.errors().begin(), reader.errors().end(),
+                         [](const lsys::Diagnostic& a, const lsys::Diagnostic& b) {
+                             return std::pair(a.line, a.col) < std::pair(b.line, b.col);
+                         });
+        return {std::nullopt, std::move(reader.errors())};
+    }
     return {std::move(parser.scene), {}};
 }
 

@@ -34,10 +34,10 @@ struct SceneInstance {
 /// How the camera is chosen: a named view framed on the scene's bounds, or given outright.
 struct SceneCamera {
     bool explicitPlacement = false;  ///< true: use `camera` as given; false: frame `view`
-    render::View view = render::View::ThreeQuarter;                       ///< framed view
+    render::View view = render::View::ThreeQuarter;  ///< framed view
     render::Camera::Projection projection = render::Camera::Projection::Perspective;  ///< of it
-    float margin = 0.08f;     ///< framing: fraction of the view left free around the scene
-    render::Camera camera;    ///< explicit placement, and fovY for framed perspective views
+    float margin = 0.08f;   ///< framing: fraction of the view left free around the scene
+    render::Camera camera;  ///< explicit placement, and fovY for framed perspective views
 };
 
 /// Everything a scene file says. Fields the file leaves out keep these defaults, which are
@@ -48,8 +48,8 @@ struct SceneFile {
     render::Environment environment;
     render::Palette palette = render::defaultPalette();
     render::RenderSettings settings;
-    float exposure = 0;            ///< stops
-    std::string output;            ///< resolved against the scene file's directory; may be empty
+    float exposure = 0;  ///< stops
+    std::string output;  ///< resolved against the scene file's directory; may be empty
     std::vector<SceneInstance> instances;  ///< empty: each plant drawn once where it is
 };
 

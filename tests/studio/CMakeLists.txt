@@ -1,10 +1,12 @@
 # End-to-end tests of the `sylva` program: run the built binary, check stdout, stderr and the
-# exit code.
+# exit code; and unit tests of the scene-file reader.
 add_executable(studio_tests
     expand_cli_test.cpp
     mesh_cli_test.cpp
+    render_cli_test.cpp
+    scene_file_test.cpp
 )
-target_link_libraries(studio_tests PRIVATE GTest::gtest_main)
+target_link_libraries(studio_tests PRIVATE sylva_studio sylva_render GTest::gtest_main)
 target_compile_definitions(studio_tests PRIVATE
     SYLVA_BIN="$<TARGET_FILE:sylva>"
     SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples"

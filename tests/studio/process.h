@@ -104,6 +104,51 @@ inline RunResult run(const std::string& program, const std::vector<std::string>&
     return result;
 }
 
+/// A program started in the background by start(), its output going to files.
+struct Background {
+    pid_t pid = -1;  ///< the child, or -1 when it could not be started
+};
+
+/// Starts `program args...` with stdin from /dev/null and stdout, stderr written to the files
+/// `outPath` and `errPath`; returns at once. finish() waits for it.
+inline Background start(const std::string& program, const std::vector<std::string>& args,
+                        const std::string& outPath, const std::string& errPath) {
+    Background child;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, outPath.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, errPath.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<std::string> argvStrings;
+    argvStrings.push_back(program);
+    argvStrings.insert(argvStrings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argvStrings) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int spawnError =
+        posix_spawn(&child.pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (spawnError != 0) {
+        ADD_FAILURE() << "posix_spawn " << program << ": " << std::strerror(spawnError);
+        child.pid = -1;
+    }
+    return child;
+}
+
+/// Waits for a background program; its exit status, or 128 + signal number when a signal
+/// killed it, or -1 when it was never started.
+inline int finish(const Background& child) {
+    if (child.pid < 0) return -1;
+    int status = 0;
+    while (waitpid(child.pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (WIFEXITED(status)) return WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+    return -1;
+}
+
 /// Splits text into lines; a final newline does not start another line.
 inline std::vector<std::string> lines(std::string_view text) {
     std::vector<std::string> result;
