@@ -1,0 +1,845 @@
+/// render_bench: the speed figures of issue 4, section 6, as a plain program that prints a
+/// summary table (each figure over several runs: min, median, max). The plant is built the way
+/// `sylva mesh` / `sylva render` build a user's plant (parse, derive with the turtle's query
+/// hook, homomorphism, interpret, tubes, organs, Catmull-Clark level 2, one mesh with the organs
+/// after the tubes). Measured:
+///   raw     Embree alone on the renderer's camera rays (rtcIntersect1, rtcIntersect16 on 4x4
+///           packets) and on the rays the renderer spawns from the hits (rtcOccluded1/16 toward
+///           the sun, rtcOccluded1 / rtcIntersect1 over the hemisphere), 1 and 2 threads;
+///   render  render::render with RenderStats: rays per second, frame times, ratio to raw;
+///   build   Scene::commit of about a million triangles, and the refit after updatePose;
+///   forest  1000 instances of the tree against the one tree, same size and samples.
+/// See bench/README.md for the workloads and targets.
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lsystem/derive.h"
+#include "lsystem/parse.h"
+#include "render/camera.h"
+#include "render/embree_scene.h"
+#include "render/image.h"
+#include "render/render.h"
+#include "render/scene.h"
+#include "turtle/export_gltf.h"
+#include "turtle/export_obj.h"
+#include "turtle/organs.h"
+#include "turtle/subdivide.h"
+#include "turtle/tubes.h"
+#include "turtle/turtle.h"
+
+namespace {
+
+namespace render = sylva::render;
+namespace turtle = sylva::turtle;
+namespace lsys = sylva::lsys;
+using render::Vec3;
+using Clock = std::chrono::steady_clock;
+
+constexpr float kPi = 3.14159265358979f;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+[[noreturn]] void die(const std::string& message) {
+    std::fprintf(stderr, "render_bench: %s\n", message.c_str());
+    std::exit(1);
+}
+
+void dieOn(const std::vector<lsys::Diagnostic>& e, const std::string& what) {
+    if (e.empty()) return;
+    std::string m = what + ":";
+    for (const lsys::Diagnostic& d : e) m += "\n  " + d.message;
+    die(m);
+}
+
+// ---- options ---------------------------------------------------------------------------------
+struct Options {
+    std::string grammar = std::string(SYLVA_EXAMPLES_DIR) + "/default_tree.lsys";
+    std::optional<int> steps;
+    /// The plant of the build figure: about a million triangles.
+    std::string buildGrammar = std::string(SYLVA_EXAMPLES_DIR) + "/default_tree.lsys";
+    std::optional<int> buildSteps = 7;
+    int width = 1280, height = 720;
+    int spp = 16;
+    int rawSpp = 4;       ///< samples per pixel of the raw and 1-thread passes
+    int runs = 3;
+    int forest = 1000;
+    int bounces = -1;     ///< -1: both 0 and 1
+    int threads = 2;      ///< the multi-threaded figures
+    std::set<std::string> only;  ///< empty: everything
+    std::string exportPath;      ///< write the plant's mesh (.glb/.obj) and stop
+    std::string imagePath;       ///< write the last 2-thread frame here (PNG, EXR, ...)
+    bool cyclesMatch = false;    ///< print one machine-readable line for cycles-compare.sh
+    bool noGround = false;
+};
+
+void usage() {
+    std::puts(
+        "render_bench [--grammar FILE] [-n STEPS] [--build-grammar FILE] [--build-steps N]\n"
+        "             [--size WxH] [--spp N] [--raw-spp N] [--runs N] [--forest N]\n"
+        "             [--bounces 0|1] [--threads N] [--only raw,render,build,forest|frame]\n"
+        "             [--image out.png] [--no-ground] [--export mesh.glb|mesh.obj]\n"
+        "             [--cycles-match]   (one render per run, figures on one line each)");
+}
+
+Options parseOptions(int argc, char** argv) {
+    Options o;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) die("missing value after " + a);
+            return argv[++i];
+        };
+        if (a == "--grammar") o.grammar = next();
+        else if (a == "-n" || a == "--steps") o.steps = std::stoi(next());
+        else if (a == "--build-grammar") o.buildGrammar = next();
+        else if (a == "--build-steps") o.buildSteps = std::stoi(next());
+        else if (a == "--size") {
+            const std::string s = next();
+            if (std::sscanf(s.c_str(), "%dx%d", &o.width, &o.height) != 2) die("bad --size " + s);
+        } else if (a == "--spp") o.spp = std::stoi(next());
+        else if (a == "--raw-spp") o.rawSpp = std::stoi(next());
+        else if (a == "--runs") o.runs = std::max(1, std::stoi(next()));
+        else if (a == "--forest") o.forest = std::stoi(next());
+        else if (a == "--bounces") o.bounces = std::stoi(next());
+        else if (a == "--threads") o.threads = std::stoi(next());
+        else if (a == "--only") {
+            std::stringstream ss(next());
+            for (std::string w; std::getline(ss, w, ',');) o.only.insert(w);
+        } else if (a == "--export") o.exportPath = next();
+        else if (a == "--image") o.imagePath = next();
+        else if (a == "--cycles-match") o.cyclesMatch = true;
+        else if (a == "--no-ground") o.noGround = true;
+        else if (a == "-h" || a == "--help") {
+            usage();
+            std::exit(0);
+        } else {
+            usage();
+            die("unknown option " + a);
+        }
+    }
+    return o;
+}
+
+// ---- statistics over runs ----------------------------------------------------------------------
+struct Range {
+    std::vector<double> v;
+    void add(double x) { v.push_back(x); }
+    double min() const { return v.empty() ? 0 : *std::min_element(v.begin(), v.end()); }
+    double max() const { return v.empty() ? 0 : *std::max_element(v.begin(), v.end()); }
+    double median() const {
+        if (v.empty()) return 0;
+        std::vector<double> s = v;
+        std::sort(s.begin(), s.end());
+        return s.size() % 2 ? s[s.size() / 2] : 0.5 * (s[s.size() / 2 - 1] + s[s.size() / 2]);
+    }
+};
+
+/// "median (min-max)" with `scale` applied and printf format `f` for each number.
+std::string fmtRange(const Range& r, double scale = 1, const char* f = "%.2f") {
+    char a[64], b[64], c[64];
+    std::snprintf(a, sizeof a, f, r.median() * scale);
+    std::snprintf(b, sizeof b, f, r.min() * scale);
+    std::snprintf(c, sizeof c, f, r.max() * scale);
+    return std::string(a) + " (" + b + "-" + c + ")";
+}
+
+// ---- the plant, built as a user's plant is -----------------------------------------------------
+struct BuiltPlant {
+    turtle::Plant plant;
+    turtle::SkinnedMesh mesh;
+    size_t organTriangleStart = 0;
+    double seconds = 0;
+};
+
+BuiltPlant buildPlant(const std::string& file, std::optional<int> steps) {
+    const auto t0 = Clock::now();
+    lsys::Result<lsys::Grammar> g = lsys::parseGrammarFile(file);
+    dieOn(g.diagnostics, "cannot parse " + file);
+    lsys::DeriveOptions opt;
+    opt.steps = steps;
+    turtle::InterpretOptions io;
+    opt.queryHook = turtle::makeQueryHook(*g.value, io);
+    lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(*g.value, opt);
+    dieOn(d.diagnostics, "cannot derive " + file);
+    while (d.value->stepsDone() < d.value->stepsTotal()) dieOn(d.value->step(), "derivation");
+    dieOn(d.value->finish(), "derivation");
+    lsys::Result<lsys::LString> s = d.value->interpreted();
+    dieOn(s.diagnostics, "homomorphism");
+    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, *g.value, io);
+    dieOn(plant.diagnostics, "interpretation");
+    turtle::Cage cage = turtle::buildTubes(*plant.value);
+    turtle::SkinnedMesh organs = turtle::buildOrgans(*plant.value);
+    BuiltPlant b;
+    if (cage.faceCount() > 0) {
+        lsys::Result<turtle::Refinement> r = turtle::buildRefinement(cage, 2);
+        dieOn(r.diagnostics, "refinement");
+        b.mesh = turtle::refine(cage, *r.value);
+    }
+    b.organTriangleStart = b.mesh.triangleCount();
+    turtle::appendMesh(b.mesh, organs);
+    b.plant = std::move(*plant.value);
+    b.seconds = since(t0);
+    return b;
+}
+
+render::Bounds meshBounds(const turtle::SkinnedMesh& m) {
+    render::Bounds b;
+    for (const Vec3& p : m.positions) {
+        b.min = {std::min(b.min.x, p.x), std::min(b.min.y, p.y), std::min(b.min.z, p.z)};
+        b.max = {std::max(b.max.x, p.x), std::max(b.max.y, p.y), std::max(b.max.z, p.z)};
+    }
+    return b;
+}
+
+// ---- small helpers for the raw rays -----------------------------------------------------------
+Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec3 operator*(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
+float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3 cross(Vec3 a, Vec3 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+Vec3 normalize(Vec3 a) {
+    const float l2 = dot(a, a);
+    return l2 > 0 ? a * (1.0f / std::sqrt(l2)) : Vec3{0, 1, 0};
+}
+uint64_t mix64(uint64_t x) {
+    x ^= x >> 30;
+    x *= 0xbf58476d1ce4e5b9ULL;
+    x ^= x >> 27;
+    x *= 0x94d049bb133111ebULL;
+    x ^= x >> 31;
+    return x;
+}
+float unit(uint64_t h) { return static_cast<float>(h >> 40) * (1.0f / 16777216.0f); }
+float tent(float u) {
+    return u < 0.5f ? std::sqrt(2.0f * u) - 1.0f : 1.0f - std::sqrt(2.0f - 2.0f * u);
+}
+void basis(Vec3 n, Vec3& t, Vec3& b) {
+    const float sign = std::copysign(1.0f, n.z);
+    const float a = -1.0f / (sign + n.z);
+    const float c = n.x * n.y * a;
+    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
+    b = {c, sign + n.y * n.y * a, -n.y};
+}
+Vec3 sampleCosine(Vec3 n, float u1, float u2) {
+    const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+    Vec3 t, b;
+    basis(n, t, b);
+    return normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                     n * std::sqrt(std::max(0.0f, 1 - u1)));
+}
+Vec3 sampleCone(Vec3 d, float cosMax, float u1, float u2) {
+    const float c = 1 - u1 * (1 - cosMax);
+    const float s = std::sqrt(std::max(0.0f, 1 - c * c)), phi = 2 * kPi * u2;
+    Vec3 t, b;
+    basis(d, t, b);
+    return normalize(t * (s * std::cos(phi)) + b * (s * std::sin(phi)) + d * c);
+}
+
+void setRay(RTCRay& r, Vec3 o, Vec3 d, float tfar) {
+    r.org_x = o.x, r.org_y = o.y, r.org_z = o.z;
+    r.dir_x = d.x, r.dir_y = d.y, r.dir_z = d.z;
+    r.tnear = 0, r.tfar = tfar, r.time = 0, r.mask = 0xFFFFFFFF, r.id = 0, r.flags = 0;
+}
+void setRay16(RTCRay16& r, int k, Vec3 o, Vec3 d, float tfar) {
+    r.org_x[k] = o.x, r.org_y[k] = o.y, r.org_z[k] = o.z;
+    r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
+    r.tnear[k] = 0, r.tfar[k] = tfar, r.time[k] = 0, r.mask[k] = 0xFFFFFFFF, r.id[k] = k;
+    r.flags[k] = 0;
+}
+
+/// A packet's valid mask: Embree reads it with 64-byte loads.
+struct alignas(64) Mask16 {
+    int v[16];
+    int& operator[](int k) { return v[k]; }
+    int operator[](int k) const { return v[k]; }
+    const int* data() const { return v; }
+};
+
+// ---- raw Embree ----------------------------------------------------------------------------
+enum Kernel {
+    kIntersect1,      ///< camera rays, one at a time
+    kIntersect16,     ///< camera rays, 4x4 packets (COHERENT, as the renderer)
+    kOccludedSun1,    ///< from each primary hit (plant or ground) toward the sun disc
+    kOccludedSun16,   ///< the same rays as 16-wide packets (one per 4x4 block and sample)
+    kOccludedSun1M,   ///< the same rays as one stream per tile (rtcOccluded1M, COHERENT)
+    kOccludedSky1,    ///< cosine-weighted over the hemisphere, to the ground (bounces 0)
+    kOccludedSky1M,   ///< the same rays as one stream per tile (rtcOccluded1M)
+    kIntersectSky1,   ///< the same rays with rtcIntersect1 (the bounce ray of bounces 1)
+    kKernels
+};
+constexpr const char* kKernelName[kKernels] = {
+    "rtcIntersect1  camera rays", "rtcIntersect16 camera rays (4x4)",
+    "rtcOccluded1   hit -> sun",  "rtcOccluded16  hit -> sun (4x4)",
+    "rtcOccluded1M  hit -> sun (stream)", "rtcOccluded1   hit -> sky",
+    "rtcOccluded1M  hit -> sky (stream)", "rtcIntersect1  hit -> sky (bounce)"};
+
+struct RawResult {
+    uint64_t rays[kKernels] = {};
+    uint64_t blocked[kKernels] = {};  ///< occlusion kernels: rays found occluded (a check)
+    double threadSeconds[kKernels] = {};  ///< summed over threads: time inside the kernel loops
+    double wall = 0;
+    void add(const RawResult& o) {
+        for (int k = 0; k < kKernels; ++k) {
+            rays[k] += o.rays[k];
+            blocked[k] += o.blocked[k];
+            threadSeconds[k] += o.threadSeconds[k];
+        }
+    }
+    /// Rays per thread-second.
+    double perThread(int k) const { return threadSeconds[k] > 0 ? rays[k] / threadSeconds[k] : 0; }
+};
+
+/// The camera's frame, as render.cpp computes it.
+struct CameraFrame {
+    Vec3 position, u, v, w;
+    float tanY, aspect;
+    CameraFrame(const render::Camera& c, int W, int H) {
+        position = c.position;
+        w = normalize(c.position - c.target);
+        u = normalize(cross(c.up, w));
+        v = cross(w, u);
+        aspect = float(W) / float(H);
+        tanY = std::tan(c.fovY * kPi / 360.0f);
+    }
+    Vec3 dir(float sx, float sy) const {
+        return normalize(u * (sx * tanY * aspect) + v * (sy * tanY) - w);
+    }
+};
+
+/// Traces the renderer's camera rays (tiles of 16x16, 4x4 blocks, `spp` tent-jittered samples
+/// per pixel) over the whole image, timing kernel `measured` alone: per tile the rays are made
+/// first, secondary kernels get the hits of an untimed rtcIntersect16 pass (which also warms
+/// the caches as the renderer's camera ray does before its shadow and sky rays).
+RawResult traceRawKernel(const render::Scene& scene, const render::Camera& camera, int W,
+                         int H, int spp, int threads, const render::Environment& env,
+                         Kernel measured) {
+    const render::Scene::Impl& impl = scene.impl();
+    RTCScene top = impl.top.get();
+    const CameraFrame cam(camera, W, H);
+    const render::Bounds sb = scene.bounds();
+    const Vec3 ext = sb.max - sb.min;
+    const float eps = std::max(std::sqrt(dot(ext, ext)), 1e-3f) * 2e-5f;
+    const float groundY = sb.min.y;
+    const Vec3 sunDir = env.sun.direction();
+    const float cosMax = std::cos(env.sun.angularRadius * kPi / 180.0f);
+    const bool ground = env.ground.enabled;
+
+    constexpr int T = 16;
+    const int tilesX = (W + T - 1) / T, tilesY = (H + T - 1) / T;
+    RawResult total;
+    std::mutex m;
+
+    auto tile = [&](int t) {
+        _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+        _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+        const int x0 = (t % tilesX) * T, y0 = (t / tilesX) * T;
+        RawResult r;
+        // Camera rays of the tile, packet by packet (block, sample).
+        thread_local std::vector<RTCRayHit16> packets;
+        thread_local std::vector<Mask16> valid;
+        thread_local std::vector<RTCRayHit> singles;
+        thread_local std::vector<RTCRay> sun1, sky1;
+        thread_local std::vector<RTCRayHit> skyHit1;
+        thread_local std::vector<RTCRay16> sun16;
+        thread_local std::vector<Mask16> sunValid;
+        packets.clear(), valid.clear(), singles.clear();
+        for (int by = y0; by < std::min(y0 + T, H); by += 4)
+            for (int bx = x0; bx < std::min(x0 + T, W); bx += 4)
+                for (int s = 0; s < spp; ++s) {
+                    RTCRayHit16& p = packets.emplace_back();
+                    Mask16& val = valid.emplace_back();
+                    for (int k = 0; k < 16; ++k) {
+                        const int px = bx + (k & 3), py = by + (k >> 2);
+                        val[k] = (px < W && py < H) ? -1 : 0;
+                        const uint64_t h = mix64((uint64_t(py) * W + px) * 1024 + s);
+                        const float sx = 2 * (px + 0.5f + tent(unit(h))) / W - 1;
+                        const float sy = 1 - 2 * (py + 0.5f + tent(unit(mix64(h)))) / H;
+                        const Vec3 d = val[k] ? cam.dir(sx, sy) : cam.w * -1.0f;
+                        setRay16(p.ray, k, cam.position, d, kInf);
+                        p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                        p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+                        if (val[k]) {
+                            RTCRayHit& one = singles.emplace_back();
+                            setRay(one.ray, cam.position, d, kInf);
+                            one.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                            one.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+                        }
+                    }
+                }
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        RTCIntersectContext coherent;
+        rtcInitIntersectContext(&coherent);
+        coherent.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        // Times `trace` when it is the measured kernel; the packet pass also runs untimed when
+        // the measured kernel needs its hits.
+        auto run = [&](Kernel k, size_t rays, auto&& trace) {
+            if (k != measured) return;
+            const auto t0 = Clock::now();
+            trace();
+            r.threadSeconds[k] = since(t0);
+            r.rays[k] = rays;
+        };
+        run(kIntersect1, singles.size(), [&] {
+            for (RTCRayHit& one : singles) rtcIntersect1(top, &ctx, &one);
+        });
+        if (measured == kIntersect1) {
+            std::lock_guard<std::mutex> lock(m);
+            total.add(r);
+            return;
+        }
+        auto packets16 = [&] {
+            for (size_t i = 0; i < packets.size(); ++i)
+                rtcIntersect16(valid[i].data(), top, &coherent, &packets[i]);
+        };
+        if (measured == kIntersect16) run(kIntersect16, singles.size(), packets16);
+        else packets16();
+        const std::vector<RTCRayHit16>& work = packets;
+
+        // Secondary rays from the hits, as the renderer spawns them.
+        sun1.clear(), sky1.clear(), skyHit1.clear(), sun16.clear(), sunValid.clear();
+        for (size_t i = 0; i < work.size(); ++i) {
+            RTCRay16& s16 = sun16.emplace_back();
+            Mask16& sv = sunValid.emplace_back();
+            const RTCRayHit16& p = work[i];
+            for (int k = 0; k < 16; ++k) {
+                sv[k] = 0;
+                setRay16(s16, k, Vec3{}, Vec3{0, 1, 0}, 0);
+                if (!valid[i][k]) continue;
+                const Vec3 o{p.ray.org_x[k], p.ray.org_y[k], p.ray.org_z[k]};
+                const Vec3 d{p.ray.dir_x[k], p.ray.dir_y[k], p.ray.dir_z[k]};
+                Vec3 hp, ng;
+                if (p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
+                    hp = o + d * p.ray.tfar[k];
+                    ng = normalize(Vec3{p.hit.Ng_x[k], p.hit.Ng_y[k], p.hit.Ng_z[k]});
+                } else if (ground && d.y < 0 && o.y > groundY) {
+                    hp = o + d * ((groundY - o.y) / d.y);
+                    ng = {0, 1, 0};
+                } else {
+                    continue;
+                }
+                if (dot(ng, d) > 0) ng = ng * -1.0f;  // toward the viewer
+                const uint64_t h = mix64(uint64_t(i) * 16 + k + 0x5bd1e995ULL * x0 + y0);
+                const Vec3 l = sampleCone(sunDir, cosMax, unit(h), unit(mix64(h)));
+                // Leaves pass light from behind: the ray leaves from the sun's side.
+                const Vec3 side = dot(ng, l) > 0 ? ng : ng * -1.0f;
+                const Vec3 os = hp + side * eps;
+                setRay(sun1.emplace_back(), os, l, kInf);
+                setRay16(s16, k, os, l, kInf);
+                sv[k] = -1;
+                const uint64_t h2 = mix64(h ^ 0x9e3779b97f4a7c15ULL);
+                const Vec3 dk = sampleCosine(ng, unit(h2), unit(mix64(h2)));
+                const Vec3 ok = hp + ng * eps;
+                const float tg = (ground && dk.y < 0 && ok.y > groundY) ? (groundY - ok.y) / dk.y
+                                                                        : kInf;
+                setRay(sky1.emplace_back(), ok, dk, tg);
+                RTCRayHit& sh = skyHit1.emplace_back();
+                setRay(sh.ray, ok, dk, tg);
+                sh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                sh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            }
+        }
+        run(kOccludedSun1, sun1.size(), [&] {
+            for (RTCRay& ray : sun1) rtcOccluded1(top, &ctx, &ray);
+        });
+        run(kOccludedSun16, sun1.size(), [&] {
+            for (size_t i = 0; i < sun16.size(); ++i)
+                rtcOccluded16(sunValid[i].data(), top, &coherent, &sun16[i]);
+        });
+        run(kOccludedSun1M, sun1.size(), [&] {
+            rtcOccluded1M(top, &coherent, sun1.data(), unsigned(sun1.size()), sizeof(RTCRay));
+        });
+        run(kOccludedSky1, sky1.size(), [&] {
+            for (RTCRay& ray : sky1) rtcOccluded1(top, &ctx, &ray);
+        });
+        run(kOccludedSky1M, sky1.size(), [&] {
+            rtcOccluded1M(top, &ctx, sky1.data(), unsigned(sky1.size()), sizeof(RTCRay));
+        });
+        run(kIntersectSky1, skyHit1.size(), [&] {
+            for (RTCRayHit& rh : skyHit1) rtcIntersect1(top, &ctx, &rh);
+        });
+        switch (measured) {
+            case kOccludedSun1:
+            case kOccludedSun1M:
+                for (const RTCRay& ray : sun1) r.blocked[measured] += ray.tfar < 0;
+                break;
+            case kOccludedSun16:
+                for (size_t i = 0; i < sun16.size(); ++i)
+                    for (int k = 0; k < 16; ++k)
+                        r.blocked[measured] += sunValid[i][k] && sun16[i].tfar[k] < 0;
+                break;
+            case kOccludedSky1:
+            case kOccludedSky1M:
+                for (const RTCRay& ray : sky1) r.blocked[measured] += ray.tfar < 0;
+                break;
+            case kIntersectSky1:
+                for (const RTCRayHit& rh : skyHit1)
+                    r.blocked[measured] += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+                break;
+            default: break;
+        }
+
+        std::lock_guard<std::mutex> lock(m);
+        total.add(r);
+    };
+
+    const auto start = Clock::now();
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, tilesX * tilesY, 1),
+                          [&](const tbb::blocked_range<int>& r) {
+                              for (int t = r.begin(); t != r.end(); ++t) tile(t);
+                          });
+    });
+    total.wall = since(start);
+    return total;
+}
+
+/// Every kernel, one pass over the image each.
+RawResult traceRaw(const render::Scene& scene, const render::Camera& camera, int W, int H,
+                   int spp, int threads, const render::Environment& env) {
+    RawResult total;
+    for (int k = 0; k < kKernels; ++k) {
+        const RawResult r =
+            traceRawKernel(scene, camera, W, H, spp, threads, env, static_cast<Kernel>(k));
+        total.add(r);
+        total.wall += r.wall;
+    }
+    return total;
+}
+
+// ---- scenes ------------------------------------------------------------------------------------
+render::Scene oneTree(const BuiltPlant& b) {
+    render::Scene s;
+    s.addPlant(b.mesh, b.organTriangleStart);
+    dieOn(s.commit(), "commit");
+    return s;
+}
+
+struct Forest {
+    std::vector<render::Transform> transforms;
+};
+
+/// `n` copies on a jittered square grid, each turned about Y and scaled by 0.85..1.15. The
+/// grid's corner nearest the three-quarter camera (+X, +Z) is the tree where it was built, so
+/// the one-tree camera sees the forest behind it.
+Forest makeForest(const turtle::SkinnedMesh& mesh, int n) {
+    const render::Bounds b = meshBounds(mesh);
+    const float spacing = std::max(b.max.x - b.min.x, b.max.z - b.min.z) * 0.8f;
+    const int side = static_cast<int>(std::ceil(std::sqrt(double(n))));
+    const float cx = 0.5f * (b.min.x + b.max.x), cz = 0.5f * (b.min.z + b.max.z);
+    Forest f;
+    for (int i = 0; i < n; ++i) {
+        const int gx = i % side, gz = i / side;
+        const uint64_t h = mix64(uint64_t(i) + 12345);
+        const bool first = i == 0;
+        const float jx = first ? 0 : (unit(h) - 0.5f) * 0.5f * spacing;
+        const float jz = first ? 0 : (unit(mix64(h)) - 0.5f) * 0.5f * spacing;
+        const float a = first ? 0 : unit(mix64(h + 1)) * 2 * kPi;
+        const float sc = first ? 1 : 0.85f + 0.3f * unit(mix64(h + 2));
+        const float tx = -gx * spacing + jx, tz = -gz * spacing + jz;
+        // Rotate and scale about the tree's own vertical axis (cx, cz), then move it.
+        const float c = std::cos(a) * sc, s = std::sin(a) * sc;
+        render::Transform t;
+        t.m = {c, 0, -s, 0, 0, sc, 0, 0, s, 0, c, 0, 0, 0, 0, 1};
+        t.m[12] = cx - (c * cx + s * cz) + tx;
+        t.m[13] = 0;
+        t.m[14] = cz - (-s * cx + c * cz) + tz;
+        f.transforms.push_back(t);
+    }
+    return f;
+}
+
+render::Scene forestScene(const BuiltPlant& b, const Forest& f, double* buildSeconds) {
+    render::Scene s;
+    const uint32_t id = s.addPlant(b.mesh, b.organTriangleStart);
+    for (const render::Transform& t : f.transforms) s.addInstance(id, t);
+    const auto t0 = Clock::now();
+    dieOn(s.commit(), "commit (forest)");
+    if (buildSeconds) *buildSeconds = since(t0);
+    return s;
+}
+
+struct Frame {
+    double seconds = 0;
+    render::RenderStats stats;
+};
+
+Frame renderFrame(const render::Scene& scene, const render::Camera& camera,
+                  const render::Environment& env, int W, int H, int spp, int bounces,
+                  int threads, const std::string& imagePath = {}) {
+    render::RenderSettings rs;
+    rs.width = W, rs.height = H, rs.spp = spp, rs.bounces = bounces, rs.threads = threads;
+    Frame f;
+    const auto t0 = Clock::now();
+    lsys::Result<render::Image> img =
+        render::render(scene, camera, env, render::defaultPalette(), rs, {}, &f.stats);
+    f.seconds = since(t0);
+    dieOn(img.diagnostics, "render");
+    if (!imagePath.empty()) dieOn(render::writeImage(imagePath, *img.value), "write image");
+    return f;
+}
+
+bool wanted(const Options& o, const char* what) { return o.only.empty() || o.only.count(what); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const Options o = parseOptions(argc, argv);
+    const int W = o.width, H = o.height;
+
+    BuiltPlant tree = buildPlant(o.grammar, o.steps);
+    if (!o.exportPath.empty()) {
+        turtle::MeshExportOptions eo;
+        eo.organTriangleStart = tree.organTriangleStart;
+        const bool obj = o.exportPath.size() > 4 &&
+                         o.exportPath.compare(o.exportPath.size() - 4, 4, ".obj") == 0;
+        dieOn(obj ? turtle::writeObj(o.exportPath, tree.plant, tree.mesh, eo)
+                  : turtle::writeGltf(o.exportPath, tree.plant, tree.mesh, eo),
+              "export");
+        std::printf("wrote %s: %zu triangles\n", o.exportPath.c_str(), tree.mesh.triangleCount());
+        return 0;
+    }
+
+    render::Environment env;
+    env.ground.enabled = !o.noGround;
+    const auto view = render::View::ThreeQuarter;
+    const auto persp = render::Camera::Projection::Perspective;
+
+    if (o.cyclesMatch) {
+        // What cycles-compare.sh times on our side: scene build + render, per run, and the
+        // camera to give Blender. Bounces: --bounces (default 0).
+        const int bounces = std::max(o.bounces, 0);
+        for (int run = 0; run < o.runs; ++run) {
+            const auto t0 = Clock::now();
+            render::Scene scene = oneTree(tree);
+            const double commit = since(t0);
+            const render::Camera cam = render::frameView(view, persp, scene.bounds(), float(W) / H);
+            if (run == 0) {
+                std::printf("camera %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.4f\n",
+                            cam.position.x, cam.position.y, cam.position.z, cam.target.x,
+                            cam.target.y, cam.target.z, cam.up.x, cam.up.y, cam.up.z, cam.fovY);
+                const render::Bounds b = scene.bounds();
+                std::printf("ground %.6f\n", b.min.y);
+                std::printf("triangles %zu\n", tree.mesh.triangleCount());
+            }
+            const Frame f = renderFrame(scene, cam, env, W, H, o.spp, bounces, o.threads,
+                                        run == 0 ? o.imagePath : std::string());
+            std::printf("ours commit %.3f render %.3f total %.3f rays %llu mrays_per_s %.2f\n",
+                        commit, f.seconds, commit + f.seconds,
+                        static_cast<unsigned long long>(f.stats.rays()),
+                        f.stats.rays() / f.stats.seconds * 1e-6);
+            std::fflush(stdout);
+        }
+        return 0;
+    }
+
+    std::printf("render_bench: %s%s, %zu triangles (%zu tube, %zu organ), %zu vertices; "
+                "built in %.2f s\n",
+                o.grammar.c_str(), o.steps ? (" -n " + std::to_string(*o.steps)).c_str() : "",
+                tree.mesh.triangleCount(), tree.organTriangleStart,
+                tree.mesh.triangleCount() - tree.organTriangleStart, tree.mesh.vertexCount(),
+                tree.seconds);
+    std::printf("image %dx%d, %d spp (raw and 1-thread passes: %d spp), %d runs, threads 1 and "
+                "%d, ground %s\n\n",
+                W, H, o.spp, o.rawSpp, o.runs, o.threads, env.ground.enabled ? "on" : "off");
+
+    render::Scene scene = oneTree(tree);
+    const render::Camera camera =
+        render::frameView(view, persp, scene.bounds(), float(W) / float(H));
+
+    // Frames only (for profiling: perf record render_bench --only frame).
+    if (o.only.count("frame")) {
+        for (int run = 0; run < o.runs; ++run) {
+            const Frame f = renderFrame(scene, camera, env, W, H, o.spp, std::max(o.bounces, 0),
+                                        o.threads, o.imagePath);
+            std::printf("frame %.3f s, %.2f M rays/s\n", f.seconds,
+                        f.stats.rays() / f.stats.seconds * 1e-6);
+        }
+        return 0;
+    }
+
+    // ---- 1. raw Embree ----
+    Range raw1[kKernels], raw2[kKernels];
+    double blockedFraction[kKernels] = {};
+    if (wanted(o, "raw") || wanted(o, "render")) {
+        for (int run = 0; run < o.runs; ++run) {
+            const RawResult a = traceRaw(scene, camera, W, H, o.rawSpp, 1, env);
+            if (run == 0) {
+                // The kernels of one ray set must agree on which rays are blocked.
+                for (int k : {kOccludedSun1, kOccludedSun16, kOccludedSun1M, kOccludedSky1,
+                              kOccludedSky1M, kIntersectSky1})
+                    blockedFraction[k] = double(a.blocked[k]) / std::max<uint64_t>(a.rays[k], 1);
+            }
+            const RawResult b = traceRaw(scene, camera, W, H, o.rawSpp, o.threads, env);
+            for (int k = 0; k < kKernels; ++k) {
+                raw1[k].add(a.perThread(k));
+                raw2[k].add(b.perThread(k) * o.threads);
+            }
+        }
+        std::printf("1. Raw Embree on the renderer's rays (M rays/s: median (min-max) of %d "
+                    "runs; 1 thread, and %d threads in total)\n",
+                    o.runs, o.threads);
+        std::printf("   %-36s %-22s %-22s %-8s %s\n", "kernel", "1 thread", "2 threads total",
+                    "scaling", "blocked");
+        for (int k = 0; k < kKernels; ++k)
+            std::printf("   %-36s %-22s %-22s %.2fx    %.3f\n", kKernelName[k],
+                        fmtRange(raw1[k], 1e-6).c_str(), fmtRange(raw2[k], 1e-6).c_str(),
+                        raw2[k].median() / std::max(raw1[k].median(), 1.0), blockedFraction[k]);
+        std::printf("   (16 / 1 camera-ray speed-up: %.2fx; occluded 16 / 1 toward the sun: "
+                    "%.2fx)\n\n",
+                    raw1[kIntersect16].median() / raw1[kIntersect1].median(),
+                    raw1[kOccludedSun16].median() / raw1[kOccludedSun1].median());
+    }
+
+    // ---- 2, 3. the renderer ----
+    Range oneTreeFrame[2];
+    if (wanted(o, "render")) {
+        std::printf("2. render::render (rays/s counts camera, shadow and sky/bounce rays)\n");
+        std::printf("   %-30s %-20s %-20s %-12s %s\n", "settings", "frame s", "M rays/s",
+                    "rays/pixel", "vs raw mix  vs raw 16");
+        for (int bounces = 0; bounces <= 1; ++bounces) {
+            if (o.bounces >= 0 && bounces != o.bounces) continue;
+            for (int pass = 0; pass < 2; ++pass) {
+                const int threads = pass == 0 ? 1 : o.threads;
+                const int spp = pass == 0 ? o.rawSpp : o.spp;
+                Range secs, rate, mixRatio, r16Ratio;
+                double raysPerPixel = 0;
+                for (int run = 0; run < o.runs; ++run) {
+                    const bool last = run == o.runs - 1 && pass == 1 && bounces == 0;
+                    const Frame f = renderFrame(scene, camera, env, W, H, spp, bounces, threads,
+                                                last ? o.imagePath : std::string());
+                    const render::RenderStats& s = f.stats;
+                    secs.add(f.seconds);
+                    rate.add(s.rays() / s.seconds);
+                    raysPerPixel = double(s.rays()) / (double(W) * H * spp);
+                    // Raw Embree time for the same mix of rays: camera rays at the packet
+                    // rate, shadow rays at the rtcOccluded1 sun rate, sky rays at the
+                    // rtcOccluded1 (bounces 0) or rtcIntersect1 (bounces 1) hemisphere rate.
+                    const Range* raw = threads == 1 ? raw1 : raw2;
+                    const double tRaw =
+                        s.primaryRays / raw[kIntersect16].median() +
+                        s.shadowRays / raw[kOccludedSun1].median() +
+                        s.indirectRays /
+                            raw[bounces ? kIntersectSky1 : kOccludedSky1].median();
+                    mixRatio.add(tRaw / s.seconds);
+                    r16Ratio.add((s.rays() / s.seconds) / raw[kIntersect16].median());
+                }
+                if (pass == 1) oneTreeFrame[bounces] = secs;
+                char label[64];
+                std::snprintf(label, sizeof label, "bounces %d, %d spp, %d thr", bounces, spp,
+                              threads);
+                std::printf("   %-30s %-20s %-20s %-12.2f %-11s %s\n", label,
+                            fmtRange(secs).c_str(), fmtRange(rate, 1e-6).c_str(), raysPerPixel,
+                            fmtRange(mixRatio).c_str(), fmtRange(r16Ratio).c_str());
+            }
+        }
+        std::printf("   (vs raw mix: raw Embree time for the same camera/shadow/sky ray counts "
+                    "/ frame time; target >= 0.5)\n\n");
+        std::printf("3. 1280x720 16 spp frame of this tree: bounces 0 %s s, bounces 1 %s s "
+                    "(target < 3 s)\n\n",
+                    fmtRange(oneTreeFrame[0]).c_str(), fmtRange(oneTreeFrame[1]).c_str());
+    }
+
+    // ---- 4. build and refit ----
+    if (wanted(o, "build")) {
+        BuiltPlant big = buildPlant(o.buildGrammar, o.buildSteps);
+        Range build, refit, instBuild;
+        std::vector<Vec3> moved = big.mesh.positions;
+        for (size_t i = 0; i < moved.size(); ++i) {
+            // A small sway, growing with height, as a wind pose would move a tree.
+            moved[i].x += 0.01f * moved[i].y * std::sin(0.5f * moved[i].y + 0.1f * float(i % 7));
+        }
+        for (int run = 0; run < o.runs + 1; ++run) {
+            render::Scene s;
+            s.addPlant(big.mesh, big.organTriangleStart);
+            auto t0 = Clock::now();
+            dieOn(s.commit(), "commit");
+            const double tb = since(t0);
+            s.updatePose(0, moved, big.mesh.normals);
+            t0 = Clock::now();
+            dieOn(s.commit(), "refit");
+            const double tr = since(t0);
+            render::Scene si;
+            si.addPlant(big.mesh, big.organTriangleStart);
+            si.addInstance(0, render::Transform{});
+            t0 = Clock::now();
+            dieOn(si.commit(), "commit");
+            const double ti = since(t0);
+            if (run == 0) continue;  // warm-up: Embree's and TBB's first-use costs
+            build.add(tb), refit.add(tr), instBuild.add(ti);
+        }
+        std::printf("4. Scene::commit of %s%s: %zu triangles, %zu vertices (target < 0.5 s)\n",
+                    o.buildGrammar.c_str(),
+                    o.buildSteps ? (" -n " + std::to_string(*o.buildSteps)).c_str() : "",
+                    big.mesh.triangleCount(), big.mesh.vertexCount());
+        std::printf("   build (medium quality)        %s s   (%.1f M triangles/s)\n",
+                    fmtRange(build).c_str(), big.mesh.triangleCount() / build.median() * 1e-6);
+        std::printf("   refit after updatePose         %s s\n", fmtRange(refit).c_str());
+        std::printf("   build as one instance          %s s\n\n", fmtRange(instBuild).c_str());
+    }
+
+    // ---- 5. forest ----
+    if (wanted(o, "forest") && o.forest > 0) {
+        const Forest f = makeForest(tree.mesh, o.forest);
+        Range build, framed, same, one;
+        render::Camera framedCam;
+        uint64_t placed = 0;
+        const int bounces = std::max(o.bounces, 0);
+        std::string forestImage;
+        if (!o.imagePath.empty()) {
+            const std::filesystem::path p(o.imagePath);
+            forestImage = (p.parent_path() / ("forest_" + p.filename().string())).string();
+        }
+        for (int run = 0; run < o.runs; ++run) {
+            double tb = 0;
+            render::Scene fs = forestScene(tree, f, &tb);
+            build.add(tb);
+            placed = fs.placedTriangleCount();
+            framedCam = render::frameView(view, persp, fs.bounds(), float(W) / float(H));
+            one.add(renderFrame(scene, camera, env, W, H, o.spp, bounces, o.threads).seconds);
+            framed.add(renderFrame(fs, framedCam, env, W, H, o.spp, bounces, o.threads,
+                                   run == o.runs - 1 ? forestImage : std::string())
+                           .seconds);
+            same.add(renderFrame(fs, camera, env, W, H, o.spp, bounces, o.threads).seconds);
+        }
+        std::printf("5. Forest: %d instances (%.0f M placed triangles), %dx%d %d spp bounces %d, "
+                    "%d threads (target < 2x one tree)\n",
+                    o.forest, placed * 1e-6, W, H, o.spp, bounces, o.threads);
+        std::printf("   commit (plant BVH + instance BVH) %s s\n", fmtRange(build).c_str());
+        std::printf("   one tree                          %s s\n", fmtRange(one).c_str());
+        std::printf("   forest, framed whole              %s s   %.2fx one tree\n",
+                    fmtRange(framed).c_str(), framed.median() / one.median());
+        std::printf("   forest, one tree's camera         %s s   %.2fx one tree\n",
+                    fmtRange(same).c_str(), same.median() / one.median());
+    }
+    return 0;
+}
