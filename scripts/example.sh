@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
-# Quick start: installs what is missing, builds Sylva and expands one example grammar.
+# Quick start: installs what is missing, builds Sylva, then grows and renders the built-in
+# default tree (examples/default_tree.lsys, compiled into the program) as a 1280x720 PNG.
 #   scripts/example.sh [build-dir]      default: build/ in the repository root
+# The image is written to tree.png in the build directory.
 set -euo pipefail
-
-EXAMPLE=examples/abop/fig1_24a.lsys  # relative to the repository root
-STEPS=5
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(dirname "$here")
@@ -13,9 +12,6 @@ cd "$root"
 
 "$here/build.sh" "$build_dir"
 
-if [[ ! -f "$EXAMPLE" ]]; then
-    echo "example: $EXAMPLE not found" >&2
-    exit 1
-fi
-echo "example: sylva expand $EXAMPLE -n $STEPS --stats"
-exec "$build_dir/studio/sylva" expand "$EXAMPLE" -n "$STEPS" --stats
+image="$build_dir/tree.png"
+echo "example: sylva render -o $image"
+exec "$build_dir/studio/sylva" render -o "$image"

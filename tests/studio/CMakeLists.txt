@@ -6,7 +6,8 @@ add_executable(studio_tests
     render_cli_test.cpp
     scene_file_test.cpp
 )
-target_link_libraries(studio_tests PRIVATE sylva_studio sylva_render GTest::gtest_main)
+# util: forkpty, for the progress bar on a terminal.
+target_link_libraries(studio_tests PRIVATE sylva_studio sylva_render util GTest::gtest_main)
 target_compile_definitions(studio_tests PRIVATE
     SYLVA_BIN="$<TARGET_FILE:sylva>"
     SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples"

@@ -4,11 +4,15 @@
 /// default tree, which is examples/default_tree.lsys; Ctrl-C leaves no partial file.
 
 #include <gtest/gtest.h>
+#include <pty.h>
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -16,6 +20,7 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "process.h"
@@ -288,6 +293,58 @@ TEST_F(RenderCli, ExrWithAovsKeepsTheExtraChannels) {
     EXPECT_GT(image.value->channelCount(), 4);
     const std::vector<std::string>& c = image.value->channels;
     EXPECT_NE(std::find(c.begin(), c.end(), "Z"), c.end()) << ::testing::PrintToString(c);
+}
+
+/// Runs `sylva args...` with its stdout and stderr on a pseudo-terminal; everything it wrote
+/// there, and its exit status.
+std::pair<std::string, int> runOnTerminal(const std::vector<std::string>& args) {
+    std::vector<std::string> argvStrings{SYLVA_BIN};
+    argvStrings.insert(argvStrings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argvStrings) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    int master = -1;
+    const pid_t pid = forkpty(&master, nullptr, nullptr, nullptr);
+    if (pid < 0) {
+        ADD_FAILURE() << "forkpty: " << std::strerror(errno);
+        return {"", -1};
+    }
+    if (pid == 0) {
+        execv(SYLVA_BIN, argv.data());
+        _exit(127);
+    }
+    std::string text;
+    char buffer[4096];
+    for (;;) {
+        const ssize_t n = read(master, buffer, sizeof buffer);
+        if (n > 0)
+            text.append(buffer, size_t(n));
+        else if (n < 0 && errno == EINTR)
+            continue;
+        else
+            break;  // EIO once the child has closed the terminal
+    }
+    close(master);
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    return {text, WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status)};
+}
+
+TEST_F(RenderCli, ProgressBarOnATerminal) {
+    auto [text, status] = runOnTerminal(
+        {"render", kGrammar, "-n", "3", "--size", "160x120", "--spp", "4", "-o", out("a.png")});
+    ASSERT_EQ(status, 0) << text;
+    EXPECT_TRUE(contains(text, "\rrendering [")) << text;
+    EXPECT_TRUE(contains(text, "100%")) << text;
+    EXPECT_TRUE(contains(text, " elapsed")) << text;
+    EXPECT_TRUE(contains(text, out("a.png") + ": 160x120, 4 spp, ")) << text;
+
+    // --quiet: nothing at all, even on a terminal.
+    std::tie(text, status) = runOnTerminal({"render", kGrammar, "-n", "3", "--size", "160x120",
+                                            "--spp", "4", "--quiet", "-o", out("b.png")});
+    ASSERT_EQ(status, 0) << text;
+    EXPECT_TRUE(text.empty()) << text;
 }
 
 TEST_F(RenderCli, InterruptLeavesNoPartialFile) {
