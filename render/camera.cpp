@@ -61,8 +61,9 @@ Camera frameView(View view, Camera::Projection projection, const std::vector<Vec
             up = {0, 0, -1};  // +Z toward the bottom of the image
             break;
         case View::ThreeQuarter:
-            // From the front-right, about 35 degrees around and 15 degrees above.
-            toward = normalize(Vec3{0.55f, 0.28f, 0.80f});
+            // From the front-right, about 35 degrees around and 10 degrees above: low enough
+            // that the sky shows above the plant, as in a photograph taken standing.
+            toward = normalize(Vec3{0.55f, 0.17f, 0.80f});
             break;
     }
     const Vec3 w = toward;

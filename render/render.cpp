@@ -1,5 +1,6 @@
 // The renderer: tiles in parallel (TBB), primary rays in 4x4 packets (rtcIntersect16), sun
-// shadows and sky light with one-ray queries (rtcOccluded1), an analytic ground plane.
+// shadow, sky and bounce rays in packets of the same 16 lanes (rtcOccluded16), an analytic
+// ground plane.
 //
 // Light transport: direct sun with next-event estimation over the sun's disc (soft shadows),
 // sky light by cosine-weighted sampling of the hemisphere around the shading normal, with
@@ -70,61 +71,64 @@ uint64_t mix64(uint64_t x) {
 uint64_t key(uint64_t a, uint64_t b) { return mix64(a ^ (mix64(b) + 0x9e3779b97f4a7c15ULL)); }
 float toUnit(uint64_t h) { return static_cast<float>(h >> 40) * (1.0f / 16777216.0f); }
 
-/// Stratified 2D samples of one pixel: for each dimension pair a jittered grid when spp is a
-/// perfect square, otherwise Latin hypercube strata, each shuffled per pixel and pair so that
-/// the pairs are uncorrelated (Shirley/Chiu; Kollig & Keller's padding).
-class PixelSamples {
+/// Stratified 2D sample sets, one per decision (pixel position, sun disc, hemisphere, sun at
+/// the bounce): a jittered grid when spp is a perfect square, otherwise Latin hypercube
+/// strata (Shirley; Chiu et al.), made once per render from the seed.
+class SamplePattern {
 public:
-    static constexpr int kPairs = 4;  // filter, sun disc, hemisphere, bounce sun
+    static constexpr int kPairs = 4;
 
-    void reset(int spp) {
-        spp_ = spp;
-        grid_ = static_cast<int>(std::lround(std::sqrt(double(spp))));
-        if (grid_ * grid_ != spp) grid_ = 0;
-        perm_.resize(size_t(spp) * kPairs * 2);
-        values_.resize(size_t(spp) * kPairs * 2);
-    }
-
-    void generate(uint64_t pixelKey) {
+    SamplePattern(int spp, uint64_t seed) : spp_(spp), values_(size_t(spp) * kPairs * 2) {
+        int grid = static_cast<int>(std::lround(std::sqrt(double(spp))));
+        if (grid * grid != spp) grid = 0;
+        std::vector<int> px(spp), py(spp);
         for (int pair = 0; pair < kPairs; ++pair) {
-            for (int axis = 0; axis < 2; ++axis) {
-                int* p = &perm_[size_t(pair * 2 + axis) * spp_];
-                for (int i = 0; i < spp_; ++i) p[i] = i;
-                // Fisher-Yates with keyed draws.
-                const uint64_t k = key(pixelKey, uint64_t(pair * 2 + axis) + 1);
-                for (int i = spp_ - 1; i > 0; --i) {
-                    const int j = static_cast<int>(key(k, i) % uint64_t(i + 1));
-                    std::swap(p[i], p[j]);
-                }
-                if (grid_) break;  // a grid needs one permutation of its cells per pair
-            }
-            for (int s = 0; s < spp_; ++s) {
-                const uint64_t h = key(pixelKey, uint64_t(s) * 16 + pair + 100);
+            const uint64_t k = key(seed, uint64_t(pair) + 1);
+            for (int i = 0; i < spp; ++i) px[i] = py[i] = i;
+            // Latin hypercube: the y strata are a keyed permutation of the x strata.
+            for (int i = spp - 1; i > 0; --i)
+                std::swap(py[i], py[key(k, uint64_t(i)) % uint64_t(i + 1)]);
+            for (int i = 0; i < spp; ++i) {
+                const uint64_t h = key(k, uint64_t(i) + 1000003);
                 const float jx = toUnit(h), jy = toUnit(mix64(h));
                 float x, y;
-                if (grid_) {
-                    const int cell = perm_[size_t(pair * 2) * spp_ + s];
-                    x = (float(cell % grid_) + jx) / float(grid_);
-                    y = (float(cell / grid_) + jy) / float(grid_);
+                if (grid) {
+                    x = (float(i % grid) + jx) / float(grid);
+                    y = (float(i / grid) + jy) / float(grid);
                 } else {
-                    x = (float(perm_[size_t(pair * 2) * spp_ + s]) + jx) / float(spp_);
-                    y = (float(perm_[size_t(pair * 2 + 1) * spp_ + s]) + jy) / float(spp_);
+                    x = (float(px[i]) + jx) / float(spp);
+                    y = (float(py[i]) + jy) / float(spp);
                 }
-                values_[(size_t(s) * kPairs + pair) * 2] = std::min(x, 0.99999994f);
-                values_[(size_t(s) * kPairs + pair) * 2 + 1] = std::min(y, 0.99999994f);
+                values_[(size_t(pair) * spp + i) * 2] = x;
+                values_[(size_t(pair) * spp + i) * 2 + 1] = y;
             }
         }
     }
 
-    /// The 2D sample of pair `pair` for sample `s`.
-    std::pair<float, float> get(int s, int pair) const {
-        const size_t i = (size_t(s) * kPairs + pair) * 2;
-        return {values_[i], values_[i + 1]};
+    /// The 2D sample `s` of decision `pair`, for the pixel whose scramble is `scramble`.
+    std::pair<float, float> get(const std::array<uint64_t, kPairs>& scramble, int s,
+                                int pair) const {
+        // Per pixel and decision: a toroidal shift of the set (Cranley-Patterson rotation),
+        // which keeps it stratified, and a shift of the sample index, which pairs the
+        // decisions' samples differently in every pixel so that they are not correlated.
+        const uint64_t h = scramble[pair];
+        const int i = int((uint64_t(s) + (h & 0xFFFF)) % uint64_t(spp_));
+        const float* v = &values_[(size_t(pair) * spp_ + i) * 2];
+        float x = v[0] + toUnit(h), y = v[1] + toUnit(h << 24);
+        x -= x >= 1 ? 1 : 0;
+        y -= y >= 1 ? 1 : 0;
+        return {std::min(x, 0.99999994f), std::min(y, 0.99999994f)};
+    }
+
+    /// The per-pixel scramble of every decision.
+    static std::array<uint64_t, kPairs> scramble(uint64_t pixelKey) {
+        std::array<uint64_t, kPairs> out;
+        for (int p = 0; p < kPairs; ++p) out[p] = key(pixelKey, uint64_t(p) + 77);
+        return out;
     }
 
 private:
-    int spp_ = 0, grid_ = 0;
-    std::vector<int> perm_;
+    int spp_;
     std::vector<float> values_;
 };
 
@@ -185,20 +189,25 @@ Vec3 environment(const ShadeContext& c, Vec3 d) {
 }
 
 /// Smooth value noise in 0..1 (bilinear over a hashed lattice with a smoothstep), two octaves.
+/// The lattice is a 256 x 256 table that wraps, filled once.
 float groundNoise(float x, float z) {
-    auto lattice = [](int64_t i, int64_t j) {
-        return toUnit(mix64(uint64_t(i) * 0x9E3779B97F4A7C15ULL ^ uint64_t(j)));
-    };
+    static const std::vector<float> lattice = [] {
+        std::vector<float> t(256 * 256);
+        for (size_t i = 0; i < t.size(); ++i) t[i] = toUnit(mix64(i * 0x9E3779B97F4A7C15ULL + 1));
+        return t;
+    }();
     auto octave = [&](float x, float z) {
         const float fx = std::floor(x), fz = std::floor(z);
-        const int64_t i = int64_t(fx), j = int64_t(fz);
+        const int i = int(int64_t(fx) & 255), j = int(int64_t(fz) & 255);
+        const int i1 = (i + 1) & 255, j1 = (j + 1) & 255;
         float tx = x - fx, tz = z - fz;
         tx = tx * tx * (3 - 2 * tx), tz = tz * tz * (3 - 2 * tz);
-        const float a = lattice(i, j), b = lattice(i + 1, j), c = lattice(i, j + 1),
-                    d = lattice(i + 1, j + 1);
+        const float a = lattice[j * 256 + i], b = lattice[j * 256 + i1],
+                    c = lattice[j1 * 256 + i], d = lattice[j1 * 256 + i1];
         return (a * (1 - tx) + b * tx) * (1 - tz) + (c * (1 - tx) + d * tx) * tz;
     };
-    return 0.65f * octave(x, z) + 0.35f * octave(x * 3.7f + 17.0f, z * 3.7f - 5.0f);
+    return 0.4f * octave(x, z) + 0.35f * octave(x * 3.7f + 17.0f, z * 3.7f - 5.0f) +
+           0.25f * octave(x * 13.1f - 3.0f, z * 13.1f + 11.0f);
 }
 
 /// A surface point ready for shading.
@@ -216,23 +225,6 @@ Vec3 groundAlbedo(const ShadeContext& c, Vec3 p) {
     if (c.ground.variation <= 0) return c.ground.color;
     const float n = groundNoise(p.x * c.groundScale, p.z * c.groundScale);
     return c.ground.color * (1 + c.ground.variation * (2 * n - 1));
-}
-
-bool occluded(const ShadeContext& c, Vec3 o, Vec3 d, float tfar, uint64_t& count) {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRay ray;
-    ray.org_x = o.x, ray.org_y = o.y, ray.org_z = o.z;
-    ray.dir_x = d.x, ray.dir_y = d.y, ray.dir_z = d.z;
-    ray.tnear = 0;
-    ray.tfar = tfar;
-    ray.time = 0;
-    ray.mask = 0xFFFFFFFF;
-    ray.id = 0;
-    ray.flags = 0;
-    rtcOccluded1(c.top, &ctx, &ray);
-    ++count;
-    return ray.tfar < 0;
 }
 
 /// Fills s from an Embree hit on a plant; `dir` is the incoming ray direction.
@@ -285,15 +277,24 @@ void plantSurface(const ShadeContext& c, const RTCHit& hit, Vec3 p, Vec3 dir, Su
     }
 }
 
-/// Direct sun light leaving s toward -dir, for one sun sample.
-Vec3 sunLight(const ShadeContext& c, const Surface& s, Vec3 dir, float u1, float u2,
-              uint64_t& shadowRays) {
-    if (c.sunIrradiance.x + c.sunIrradiance.y + c.sunIrradiance.z <= 0) return {};
+/// A ray waiting in a packet, with what it brings if it gets through.
+struct PendingRay {
+    Vec3 origin, dir;
+    float tfar = kInf;
+    Vec3 contribution;  // added when the ray is not blocked (occlusion queries)
+};
+
+/// Prepares the sun's light at s toward -dir for one point on the sun's disc: the shadow ray
+/// and the light it brings when unblocked. False when the sun cannot light that side.
+bool sunRay(const ShadeContext& c, const Surface& s, Vec3 dir, float u1, float u2,
+            PendingRay& ray) {
+    if (c.sunIrradiance.x + c.sunIrradiance.y + c.sunIrradiance.z <= 0) return false;
     const Vec3 l = sampleCone(c.sunDir, c.sunCosMax, u1, u2);
     const float cosL = dot(s.n, l);
     const Vec3 albedo = s.m.color;
+    ray.dir = l;
+    ray.tfar = kInf;
     if (cosL > 0 && dot(s.ng, l) > 0) {
-        if (occluded(c, s.p + s.ng * c.eps, l, kInf, shadowRays)) return {};
         Vec3 f = albedo * (1.0f / kPi);
         if (s.m.specular > 0) {
             // Normalised Blinn-Phong, exponent from roughness as for Beckmann (2/r^2 - 2).
@@ -304,65 +305,101 @@ Vec3 sunLight(const ShadeContext& c, const Surface& s, Vec3 dir, float u1, float
             const float spec = s.m.specular * (e + 8) / (8 * kPi) * std::pow(nh, e);
             f += Vec3{spec, spec, spec};
         }
-        return c.sunIrradiance * f * cosL;
+        ray.origin = s.p + s.ng * c.eps;
+        ray.contribution = c.sunIrradiance * f * cosL;
+        return true;
     }
     if (cosL < 0 && s.m.translucency > 0 && dot(s.ng, l) < 0) {
         // Light from behind passes through the leaf, diffusely.
-        if (occluded(c, s.p - s.ng * c.eps, l, kInf, shadowRays)) return {};
-        return c.sunIrradiance * albedo * (s.m.translucency / kPi * -cosL);
+        ray.origin = s.p - s.ng * c.eps;
+        ray.contribution = c.sunIrradiance * albedo * (s.m.translucency / kPi * -cosL);
+        return true;
     }
-    return {};
+    return false;
 }
 
-/// Light reflected by s toward -dir from the sky, the ground and (bounces) other surfaces.
-Vec3 indirectLight(const ShadeContext& c, const Surface& s, Vec3 dir, float u1, float u2,
-                   float uChoice, float b1, float b2, uint64_t& shadowRays,
-                   uint64_t& indirectRays) {
-    // Reflection samples the front hemisphere, translucency the back one, in proportion to
-    // their weights 1 : t; the estimator's weight is then albedo * (1 + t) in both cases.
+/// Prepares the sky-and-bounce ray of s: a cosine-weighted direction around the normal.
+/// Reflection samples the front hemisphere, translucency the back one, in proportion to their
+/// weights 1 : t; the estimator's weight is then albedo * (1 + t) in both cases. `weight` gets
+/// that factor; `contribution` the light if the ray escapes to the surroundings.
+bool indirectRay(const ShadeContext& c, const Surface& s, float u1, float u2, float uChoice,
+                 PendingRay& ray, Vec3& weight) {
     const float t = s.m.translucency;
     const bool back = t > 0 && uChoice * (1 + t) >= 1;
     const Vec3 side = back ? -s.ng : s.ng;
     const Vec3 n = back ? -s.n : s.n;
-    Vec3 d = sampleCosine(n, u1, u2);
-    if (dot(d, side) <= 0) return {};
-    const Vec3 o = s.p + side * c.eps;
-    const Vec3 weight = s.m.color * (1 + t);
+    const Vec3 d = sampleCosine(n, u1, u2);
+    if (dot(d, side) <= 0) return false;
+    ray.origin = s.p + side * c.eps;
+    ray.dir = d;
+    weight = s.m.color * (1 + t);
     // The ground plane is not in the Embree scene: a ray going down stops at it.
-    float tGround = kInf;
-    if (c.ground.enabled && d.y < 0 && o.y > c.groundY) tGround = (c.groundY - o.y) / d.y;
-    if (c.bounces == 0 || s.ground) {
-        if (occluded(c, o, d, tGround, indirectRays)) return {};
-        return weight * environment(c, d);
+    ray.tfar = kInf;
+    if (c.ground.enabled && d.y < 0 && ray.origin.y > c.groundY)
+        ray.tfar = (c.groundY - ray.origin.y) / d.y;
+    ray.contribution = weight * environment(c, d);
+    return true;
+}
+
+/// Fills every lane of a packet with a harmless ray (Embree's instance traversal reads the
+/// inactive lanes too; left uninitialised they can stall it), then the active ones are set.
+void clearPacket(RTCRay16& r) {
+    for (int k = 0; k < 16; ++k) {
+        r.org_x[k] = r.org_y[k] = r.org_z[k] = 0;
+        r.dir_x[k] = r.dir_y[k] = 0;
+        r.dir_z[k] = 1;
+        r.tnear[k] = 0;
+        r.tfar[k] = 0;
+        r.time[k] = 0;
+        r.mask[k] = 0;
+        r.id[k] = k;
+        r.flags[k] = 0;
     }
+}
+
+void setRay(RTCRay16& r, int k, const PendingRay& p) {
+    r.org_x[k] = p.origin.x, r.org_y[k] = p.origin.y, r.org_z[k] = p.origin.z;
+    r.dir_x[k] = p.dir.x, r.dir_y[k] = p.dir.y, r.dir_z[k] = p.dir.z;
+    r.tnear[k] = 0;
+    r.tfar[k] = p.tfar;
+    r.time[k] = 0;
+    r.mask[k] = 0xFFFFFFFF;
+    r.id[k] = k;
+    r.flags[k] = 0;
+}
+
+/// Occlusion queries for the lanes marked valid; clears the mark of every blocked lane.
+void occluded16(const ShadeContext& c, int* valid, const PendingRay* rays, uint64_t& count) {
+    alignas(64) RTCRay16 packet;
+    clearPacket(packet);
+    int any = 0;
+    for (int k = 0; k < 16; ++k) {
+        if (valid[k]) {
+            setRay(packet, k, rays[k]);
+            ++any;
+        }
+    }
+    if (!any) return;
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    RTCRayHit rh;
-    rh.ray.org_x = o.x, rh.ray.org_y = o.y, rh.ray.org_z = o.z;
-    rh.ray.dir_x = d.x, rh.ray.dir_y = d.y, rh.ray.dir_z = d.z;
-    rh.ray.tnear = 0;
-    rh.ray.tfar = tGround;
-    rh.ray.time = 0;
-    rh.ray.mask = 0xFFFFFFFF;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(c.top, &ctx, &rh);
-    ++indirectRays;
-    Surface s2;
-    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
-        plantSurface(c, rh.hit, o + d * rh.ray.tfar, d, s2);
-    } else if (tGround < kInf) {
-        s2.p = o + d * tGround;
-        s2.n = s2.ng = {0, 1, 0};
-        s2.m.color = groundAlbedo(c, s2.p);
-        s2.ground = true;
-    } else {
-        return weight * environment(c, d);
-    }
-    // At the second surface: the sun only (the path ends there).
-    return weight * sunLight(c, s2, d, b1, b2, shadowRays);
+    // Not RTC_INTERSECT_CONTEXT_FLAG_COHERENT: with it, Embree 3.13.5's rtcOccluded16 never
+    // returns on instanced scenes (seen here on the instancing tests).
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    rtcOccluded16(valid, c.top, &ctx, &packet);
+    count += any;
+    for (int k = 0; k < 16; ++k)
+        if (valid[k] && packet.tfar[k] < 0) valid[k] = 0;
+}
+
+/// The Embree hit of lane k of a packet, as a single hit.
+RTCHit laneHit(const RTCHit16& h, int k) {
+    RTCHit hit;
+    hit.u = h.u[k];
+    hit.v = h.v[k];
+    hit.primID = h.primID[k];
+    hit.geomID = h.geomID[k];
+    hit.instID[0] = h.instID[0][k];
+    return hit;
 }
 
 }  // namespace
@@ -434,7 +471,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                            (c.sunIrradiance * std::max(c.sunDir.y, 0.0f) + skyE);
     }
     c.eps = sc.sceneScale * 2e-5f;
-    c.groundScale = 6.0f / sc.sceneScale;
+    c.groundScale = 12.0f / sc.sceneScale;
     c.bounces = settings.bounces;
 
     std::vector<std::string> extra;
@@ -450,6 +487,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     std::atomic<int> tilesDone{0};
     std::mutex progressMutex;
     const uint64_t seedKey = key(settings.seed, settings.frame);
+    const SamplePattern pattern(spp, key(settings.seed, 0x5eed));
 
     auto renderTile = [&](int tile) {
         if (cancelled.load(std::memory_order_relaxed)) return;
@@ -458,18 +496,20 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
         _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
         const int x0 = (tile % tilesX) * T, y0 = (tile / tilesX) * T;
         uint64_t nPrimary = 0, nShadow = 0, nIndirect = 0;
-        thread_local std::vector<PixelSamples> samples;
-        samples.resize(16);
-        for (PixelSamples& ps : samples) ps.reset(spp);
 
         for (int by = y0; by < std::min(y0 + T, H); by += 4) {
             for (int bx = x0; bx < std::min(x0 + T, W); bx += 4) {
-                // One 4x4 block of pixels: a packet of 16 camera rays per sample.
-                alignas(64) int valid[16];
+                // One 4x4 block of pixels. Per sample: a packet of 16 camera rays, then a
+                // packet of sun shadow rays, a packet of sky (or bounce) rays, and with a
+                // bounce the shadow rays at the second surfaces.
+                alignas(64) int inImage[16];
+                uint64_t pixelKey[16];
+                std::array<uint64_t, SamplePattern::kPairs> scramble[16];
                 for (int k = 0; k < 16; ++k) {
                     const int px = bx + (k & 3), py = by + (k >> 2);
-                    valid[k] = (px < W && py < H) ? -1 : 0;
-                    if (valid[k]) samples[k].generate(key(seedKey, uint64_t(py) * W + px));
+                    inImage[k] = (px < W && py < H) ? -1 : 0;
+                    pixelKey[k] = key(seedKey, uint64_t(py) * W + px);
+                    scramble[k] = SamplePattern::scramble(pixelKey[k]);
                 }
                 Vec3 sum[16] = {};
                 float cover[16] = {};
@@ -477,94 +517,155 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                     alignas(64) RTCRayHit16 rh;
                     for (int k = 0; k < 16; ++k) {
                         const int px = bx + (k & 3), py = by + (k >> 2);
-                        Vec3 o = camera.position, d;
-                        if (valid[k]) {
-                            const auto [fx, fy] = samples[k].get(s, 0);
+                        PendingRay cam;
+                        cam.origin = camera.position;
+                        cam.dir = -w;
+                        if (inImage[k]) {
+                            const auto [fx, fy] = pattern.get(scramble[k], s, 0);
                             const float sx = (2 * (px + 0.5f + sampleTent(fx)) / W - 1);
                             const float sy = (1 - 2 * (py + 0.5f + sampleTent(fy)) / H);
-                            if (ortho) {
-                                o = camera.position + u * (sx * halfH * aspect) + v * (sy * halfH);
-                                d = -w;
-                            } else {
-                                d = normalize(u * (sx * tanY * aspect) + v * (sy * tanY) - w);
-                            }
-                        } else {
-                            d = -w;
+                            if (ortho)
+                                cam.origin = camera.position + u * (sx * halfH * aspect) +
+                                             v * (sy * halfH);
+                            else
+                                cam.dir = normalize(u * (sx * tanY * aspect) + v * (sy * tanY) - w);
                         }
-                        rh.ray.org_x[k] = o.x, rh.ray.org_y[k] = o.y, rh.ray.org_z[k] = o.z;
-                        rh.ray.dir_x[k] = d.x, rh.ray.dir_y[k] = d.y, rh.ray.dir_z[k] = d.z;
-                        rh.ray.tnear[k] = 0;
-                        rh.ray.tfar[k] = kInf;
-                        rh.ray.time[k] = 0;
-                        rh.ray.mask[k] = 0xFFFFFFFF;
-                        rh.ray.id[k] = k;
-                        rh.ray.flags[k] = 0;
+                        setRay(rh.ray, k, cam);
                         rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
                         rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
                     }
                     RTCIntersectContext ctx;
                     rtcInitIntersectContext(&ctx);
                     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+                    alignas(64) int valid[16];
+                    std::copy(inImage, inImage + 16, valid);
                     rtcIntersect16(valid, c.top, &ctx, &rh);
+
+                    Surface surf[16];
+                    float tHit[16];
+                    alignas(64) int shaded[16];
                     for (int k = 0; k < 16; ++k) {
-                        if (!valid[k]) continue;
+                        shaded[k] = 0;
+                        tHit[k] = kInf;
+                        if (!inImage[k]) continue;
                         ++nPrimary;
                         const Vec3 o{rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]};
                         const Vec3 d{rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]};
-                        Surface surf;
-                        float tHit = kInf;
                         if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-                            RTCHit hit;
-                            hit.u = rh.hit.u[k];
-                            hit.v = rh.hit.v[k];
-                            hit.primID = rh.hit.primID[k];
-                            hit.geomID = rh.hit.geomID[k];
-                            hit.instID[0] = rh.hit.instID[0][k];
-                            tHit = rh.ray.tfar[k];
-                            plantSurface(c, hit, o + d * tHit, d, surf);
+                            tHit[k] = rh.ray.tfar[k];
+                            plantSurface(c, laneHit(rh.hit, k), o + d * tHit[k], d, surf[k]);
                         } else if (c.ground.enabled && d.y < 0 && o.y > c.groundY) {
-                            tHit = (c.groundY - o.y) / d.y;
-                            surf.p = o + d * tHit;
-                            surf.n = surf.ng = {0, 1, 0};
-                            surf.m.color = groundAlbedo(c, surf.p);
-                            surf.ground = true;
+                            tHit[k] = (c.groundY - o.y) / d.y;
+                            surf[k].p = o + d * tHit[k];
+                            surf[k].n = surf[k].ng = {0, 1, 0};
+                            surf[k].m.color = groundAlbedo(c, surf[k].p);
+                            surf[k].ground = true;
                         }
-                        const int px = bx + (k & 3), py = by + (k >> 2);
-                        if (tHit == kInf) {
+                        if (tHit[k] < kInf) {
+                            shaded[k] = -1;
+                        } else if (c.ground.enabled) {
                             // The sky: opaque behind a ground, transparent without one.
-                            if (c.ground.enabled) {
-                                sum[k] += skyRadiance(c, d);
-                                cover[k] += 1;
-                            }
-                        } else {
-                            const auto [s1, s2] = samples[k].get(s, 1);
-                            const auto [h1, h2] = samples[k].get(s, 2);
-                            const auto [b1, b2] = samples[k].get(s, 3);
-                            const float choice =
-                                toUnit(key(key(seedKey, uint64_t(py) * W + px), s + 7777));
-                            Vec3 L = sunLight(c, surf, d, s1, s2, nShadow) +
-                                     indirectLight(c, surf, d, h1, h2, choice, b1, b2, nShadow,
-                                                   nIndirect);
-                            if (surf.ground && c.hazeDistance > 0) {
-                                // Aerial perspective: the far ground fades into the horizon.
-                                const float f = 1 - std::exp(-tHit / c.hazeDistance);
-                                L = lerp(L, skyRadiance(c, Vec3{d.x, 0, d.z}), f);
-                            }
-                            sum[k] += L;
+                            sum[k] += skyRadiance(c, d);
                             cover[k] += 1;
                         }
                         if (settings.aovs && s == 0) {
-                            float* pix = image.at(px, py);
-                            const Vec3 cam = surf.p - camera.position;
-                            pix[4] = tHit == kInf ? kInf : -dot(cam, w);
-                            const Vec3 n = tHit == kInf ? Vec3{} : surf.n;
+                            float* pix = image.at(bx + (k & 3), by + (k >> 2));
+                            pix[4] = tHit[k] == kInf ? kInf : -dot(surf[k].p - camera.position, w);
+                            const Vec3 n = tHit[k] == kInf ? Vec3{} : surf[k].n;
                             pix[5] = n.x, pix[6] = n.y, pix[7] = n.z;
-                            pix[8] = float(surf.bone);
+                            pix[8] = float(surf[k].bone);
                         }
+                    }
+
+                    Vec3 L[16] = {};
+                    // Sun: one shadow ray per lane, all toward (nearly) the same direction.
+                    PendingRay rays[16];
+                    alignas(64) int lane[16];
+                    for (int k = 0; k < 16; ++k) {
+                        const Vec3 d{rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]};
+                        const auto [s1, s2] = pattern.get(scramble[k], s, 1);
+                        lane[k] = shaded[k] && sunRay(c, surf[k], d, s1, s2, rays[k]) ? -1 : 0;
+                    }
+                    occluded16(c, lane, rays, nShadow);
+                    for (int k = 0; k < 16; ++k)
+                        if (lane[k]) L[k] += rays[k].contribution;
+
+                    // Sky, ground and (with a bounce) other surfaces.
+                    Vec3 weight[16];
+                    alignas(64) int query[16], trace[16];
+                    for (int k = 0; k < 16; ++k) {
+                        query[k] = trace[k] = 0;
+                        if (!shaded[k]) continue;
+                        const auto [h1, h2] = pattern.get(scramble[k], s, 2);
+                        const float choice = toUnit(key(pixelKey[k], uint64_t(s) + 7777));
+                        if (!indirectRay(c, surf[k], h1, h2, choice, rays[k], weight[k])) continue;
+                        if (c.bounces == 0 || surf[k].ground) query[k] = -1;
+                        else trace[k] = -1;
+                    }
+                    occluded16(c, query, rays, nIndirect);
+                    for (int k = 0; k < 16; ++k)
+                        if (query[k]) L[k] += rays[k].contribution;
+                    if (c.bounces > 0 && std::any_of(trace, trace + 16, [](int t) { return t; })) {
+                        alignas(64) RTCRayHit16 bh;
+                        clearPacket(bh.ray);
+                        int n = 0;
+                        for (int k = 0; k < 16; ++k) {
+                            if (!trace[k]) continue;
+                            setRay(bh.ray, k, rays[k]);
+                            bh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                            bh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+                            ++n;
+                        }
+                        RTCIntersectContext bctx;
+                        rtcInitIntersectContext(&bctx);
+                        bctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+                        rtcIntersect16(trace, c.top, &bctx, &bh);
+                        nIndirect += n;
+                        // At the second surface: the sun only (the path ends there).
+                        PendingRay second[16];
+                        alignas(64) int lit[16];
+                        for (int k = 0; k < 16; ++k) {
+                            lit[k] = 0;
+                            if (!trace[k]) continue;
+                            const PendingRay& r = rays[k];
+                            Surface s2;
+                            if (bh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
+                                plantSurface(c, laneHit(bh.hit, k), r.origin + r.dir * bh.ray.tfar[k],
+                                             r.dir, s2);
+                            } else if (r.tfar < kInf) {
+                                s2.p = r.origin + r.dir * r.tfar;
+                                s2.n = s2.ng = {0, 1, 0};
+                                s2.m.color = groundAlbedo(c, s2.p);
+                                s2.ground = true;
+                            } else {
+                                L[k] += r.contribution;  // escaped to the sky
+                                continue;
+                            }
+                            const auto [b1, b2] = pattern.get(scramble[k], s, 3);
+                            if (sunRay(c, s2, r.dir, b1, b2, second[k])) {
+                                second[k].contribution = second[k].contribution * weight[k];
+                                lit[k] = -1;
+                            }
+                        }
+                        occluded16(c, lit, second, nShadow);
+                        for (int k = 0; k < 16; ++k)
+                            if (lit[k]) L[k] += second[k].contribution;
+                    }
+
+                    for (int k = 0; k < 16; ++k) {
+                        if (!shaded[k]) continue;
+                        if (surf[k].ground && c.hazeDistance > 0) {
+                            // Aerial perspective: the far ground fades into the horizon.
+                            const Vec3 d{rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]};
+                            const float f = 1 - std::exp(-tHit[k] / c.hazeDistance);
+                            L[k] = lerp(L[k], skyRadiance(c, Vec3{d.x, 0, d.z}), f);
+                        }
+                        sum[k] += L[k];
+                        cover[k] += 1;
                     }
                 }
                 for (int k = 0; k < 16; ++k) {
-                    if (!valid[k]) continue;
+                    if (!inImage[k]) continue;
                     float* pix = image.at(bx + (k & 3), by + (k >> 2));
                     const float inv = 1.0f / spp;
                     pix[0] = sum[k].x * inv, pix[1] = sum[k].y * inv, pix[2] = sum[k].z * inv;

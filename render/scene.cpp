@@ -83,8 +83,12 @@ Palette defaultPalette() {
     for (uint16_t i = 0; i < 6; ++i) {
         const turtle::ExportMaterial bark = turtle::exportMaterial(i, false);
         const turtle::ExportMaterial leaf = turtle::exportMaterial(i, true);
-        p.bark.push_back(Material{{bark.baseColor[0], bark.baseColor[1], bark.baseColor[2]},
-                                  0.04f, 0.7f, 0.0f});
+        // The export's bark hues, halfway to their grey and a little darker: under a bright
+        // sun the saturated browns read as orange.
+        const float* b = bark.baseColor.data();
+        const float grey = 0.2126f * b[0] + 0.7152f * b[1] + 0.0722f * b[2];
+        auto tone = [&](int c) { return 0.85f * (0.5f * b[c] + 0.5f * grey); };
+        p.bark.push_back(Material{{tone(0), tone(1), tone(2)}, 0.04f, 0.7f, 0.0f});
         p.leaf.push_back(Material{{leaf.baseColor[0], leaf.baseColor[1], leaf.baseColor[2]},
                                   0.08f, 0.45f, 0.5f});
     }

@@ -35,8 +35,10 @@ Palette defaultPalette();
 
 /// The sun: a disc of light in the sky.
 struct Sun {
-    float azimuth = 135;          ///< degrees, clockwise from +Z toward +X seen from above
-    float elevation = 50;         ///< degrees above the horizon
+    /// Degrees, clockwise from +Z toward +X seen from above. The default, -30, lights the
+    /// three-quarter view from the front-left, so shadows fall behind the plant.
+    float azimuth = -30;
+    float elevation = 45;         ///< degrees above the horizon
     float angularRadius = 0.5f;   ///< degrees: soft shadows (the real sun: 0.27)
     float intensity = 3.0f;       ///< irradiance on a surface facing the sun
     Vec3 color{1.0f, 0.95f, 0.88f};  ///< multiplies the intensity
@@ -60,7 +62,7 @@ struct Ground {
     Vec3 color{0.11f, 0.12f, 0.055f}; ///< albedo (grass and soil)
     /// Relative variation of the albedo over the ground (a soft noise pattern, so the ground
     /// does not read as a flat backdrop); 0: uniform.
-    float variation = 0.35f;
+    float variation = 0.25f;
     /// Aerial perspective: distance over which the ground fades by 1 - 1/e toward the horizon
     /// color; 0: 60 times the scene's diagonal; negative: no haze.
     float hazeDistance = 0;
