@@ -1,6 +1,6 @@
 /// turtle_bench: turtle interpretation speed (issue 3, section 7) for the default example tree
 /// (ABOP Fig 2.6a) and million-segment plants (ABOP Fig 1.24a at n = 9: 1,953,125 segments;
-/// Fig 2.6a at n = 20). Each string is derived once, outside the timing; each iteration runs
+/// Fig 2.6a at n = 20), and the query pass alone (the turtle moving, nothing built). Each string is derived once, outside the timing; each iteration runs
 /// interpret() on it (one thread) and the figures are modules and segments per second, with the
 /// user-mode and kernel CPU time of the interpreting thread: the kernel's share is mostly the
 /// zeroing of the plant's fresh pages, which varies widely from run to run on a shared VM, so
@@ -149,11 +149,15 @@ void BM_Interpret_Fig1_24a_n9(benchmark::State& s) {
 void BM_QueryPass_Fig1_24a_n9(benchmark::State& s) {
     runQueryHook(s, "query pass Fig 1.24a n=9", "fig1_24a.lsys", 9);
 }
+void BM_QueryPass_Fig2_6a_n20(benchmark::State& s) {
+    runQueryHook(s, "query pass Fig 2.6a n=20", "fig2_6a.lsys", 20);
+}
 
 BENCHMARK(BM_Interpret_Fig2_6a_n10)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Interpret_Fig2_6a_n20)->Iterations(10)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Interpret_Fig1_24a_n9)->Iterations(10)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QueryPass_Fig1_24a_n9)->Iterations(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_QueryPass_Fig2_6a_n20)->Iterations(10)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

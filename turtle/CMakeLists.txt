@@ -26,6 +26,12 @@ set(SYLVA_TURTLE_SOURCES
     export_obj.cpp
 )
 add_library(sylva_turtle STATIC ${SYLVA_TURTLE_SOURCES})
+# The turtle's state is written a double at a time and copied whole at every `[`; GCC's SLP
+# vectoriser merges that copy into 16-byte loads, which cannot be forwarded from the pending
+# 8-byte stores (a store-forwarding stall, measured at about 6% of interpret()).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(turtle.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-slp-vectorize)
+endif()
 target_include_directories(sylva_turtle PUBLIC ${SYLVA_ROOT_INCLUDE})
 target_link_libraries(sylva_turtle
     PUBLIC sylva_lsystem

@@ -100,7 +100,7 @@ Rigid toRigid(const Transform& t) {
                  c2[3] = {m[8], m[9], m[10]};
     double q[4];
     detail::quatFromColumns(c0, c1, c2, q);
-    return {Quat{float(q[0]), float(q[1]), float(q[2]), float(q[3])}, Vec3{m[12], m[13], m[14]}};
+    return {fq(DQ{q[0], q[1], q[2], q[3]}), Vec3{m[12], m[13], m[14]}};
 }
 
 Rigid restLocal(const Skeleton& s, size_t b) {

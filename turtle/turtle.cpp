@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <utility>
@@ -124,9 +125,9 @@ inline V3 cross(V3 a, V3 b) {
 }
 inline double norm(V3 a) { return std::sqrt(dot(a, a)); }
 
-// Rotates the pair (a, b) in its plane by `rad`: a turns toward b.
-inline void rotatePair(V3& a, V3& b, double rad) {
-    double c = std::cos(rad), s = std::sin(rad);
+// Rotates the pair (a, b) in its plane by the angle whose cosine and sine are c and s: a turns
+// toward b.
+[[gnu::always_inline]] inline void rotatePair(V3& a, V3& b, double c, double s) {
     V3 na = a * c + b * s;
     V3 nb = b * c - a * s;
     a = na;
@@ -139,6 +140,30 @@ inline V3 rotateAbout(V3 v, V3 n, double c, double s) {
 }
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+// Cosines and sines of the angles met. A grammar turns by few distinct angles (the angle
+// increment, constants such as 137.5), so a small direct-mapped table keyed by the angle's bits
+// turns most of a plant's sincos calls into one look-up, with the same values.
+class TrigCache {
+  public:
+    [[gnu::always_inline]] void get(double rad, double& c, double& s) {
+        uint64_t bits;
+        std::memcpy(&bits, &rad, sizeof bits);
+        Entry& e = entries_[(bits * 0x9E3779B97F4A7C15ull) >> (64 - kBits)];
+        if (e.bits != bits) [[unlikely]]
+            e = {bits, std::cos(rad), std::sin(rad)};
+        c = e.c;
+        s = e.s;
+    }
+
+  private:
+    static constexpr int kBits = 4;
+    struct Entry {
+        uint64_t bits = 0;  // of +0.0, whose cosine and sine the entry starts with
+        double c = 1, s = 0;
+    };
+    std::array<Entry, size_t{1} << kBits> entries_{};
+};
 
 // Everything `[` saves and `]` restores.
 struct State {
@@ -154,6 +179,19 @@ struct State {
     uint16_t order = 0;  // brackets open
 };
 
+// `[` and `]` copy the state field by field, each with the width it was written with: a block
+// copy reads the fields just written (one double at a time) in 16-byte loads, which cannot be
+// forwarded from the pending 8-byte stores and stall until they retire (turtle/CMakeLists.txt
+// keeps GCC's SLP vectoriser from merging these copies back into 16-byte ones).
+[[gnu::always_inline]] inline void copyState(State& d, const State& s) {
+    d.pos.x = s.pos.x, d.pos.y = s.pos.y, d.pos.z = s.pos.z;
+    d.h.x = s.h.x, d.h.y = s.h.y, d.h.z = s.h.z;
+    d.l.x = s.l.x, d.l.y = s.l.y, d.l.z = s.l.z;
+    d.u.x = s.u.x, d.u.y = s.u.y, d.u.z = s.u.z;
+    d.width = s.width, d.color = s.color, d.scale = s.scale, d.elasticity = s.elasticity;
+    d.bone = s.bone, d.order = s.order;
+}
+
 // An open polygon: where its vertices start in the scratch list, and where it was begun.
 struct OpenPolygon {
     uint32_t vertexStart = 0;
@@ -165,6 +203,8 @@ struct OpenPolygon {
 struct Context {
     TurtleSettings settings;
     std::vector<Act> act;
+    std::vector<uint64_t> counts;  // per symbol, then 0 for ids past the grammar: 1 for F and G,
+                                   // 1 << 32 for the modules that make an organ
     size_t maxSegments = 0;
 };
 
@@ -197,9 +237,25 @@ void reserveLarge(std::vector<T>& v, size_t n) {
     if (e > a) madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);
 }
 
+// Appends a bone. Flattened, so that the push_backs are inline: the arrays are reserved for
+// every F and G of the string, so none of them grows here.
+[[gnu::flatten]] void appendBone(Skeleton& sk, int32_t parent, const Rigid& rest, float length,
+                                 float radius, uint16_t order, uint32_t depth, uint16_t material,
+                                 uint32_t module) {
+    sk.parent.push_back(parent);
+    sk.restWorld.push_back(rest);
+    sk.length.push_back(length);
+    sk.radiusBase.push_back(radius);
+    sk.radiusTip.push_back(radius);
+    sk.order.push_back(order);
+    sk.depth.push_back(depth);
+    sk.material.push_back(material);
+    sk.module.push_back(module);
+}
+
 class Bounds {
   public:
-    void add(V3 p, double r) {
+    [[gnu::always_inline]] void add(V3 p, double r) {
         lo_.x = std::min(lo_.x, p.x - r), lo_.y = std::min(lo_.y, p.y - r);
         lo_.z = std::min(lo_.z, p.z - r);
         hi_.x = std::max(hi_.x, p.x + r), hi_.y = std::max(hi_.y, p.y + r);
@@ -244,20 +300,29 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     const V3 tropism{ts.tropismDirection[0], ts.tropismDirection[1], ts.tropismDirection[2]};
     const bool hasTropism = dot(tropism, tropism) > 0;
 
-    // Upper bounds for the arrays, and a check that every symbol belongs to the grammar.
+    // A check that every symbol belongs to the grammar, and upper bounds for the arrays: one
+    // add a module, of a per-symbol count (draws in the low 32 bits, organs in the high ones),
+    // summed over chunks short enough that the low half cannot carry into the high one.
     size_t draws = 0, organs = 0;
-    for (size_t i = 0; i < n; ++i) {
-        if (sym[i] >= nSym) {
-            errModule = i;
-            return fmt::format("module {} has symbol id {}, which the grammar does not have", i,
-                               sym[i]);
+    uint32_t maxSym = 0;
+    constexpr size_t kChunk = size_t{1} << 31;
+    for (size_t start = 0; start < n; start += kChunk) {
+        const size_t end = std::min(n, start + kChunk);
+        uint64_t counts = 0;
+        for (size_t i = start; i < end; ++i) {
+            const uint32_t id = sym[i];
+            maxSym = std::max(maxSym, id);
+            if constexpr (kBuild) counts += ctx.counts[std::min<size_t>(id, nSym)];
         }
-        if constexpr (kBuild) {
-            Act a = act[sym[i]];
-            draws += (a == Act::DrawF) | (a == Act::DrawG);
-            organs +=
-                (a == Act::Sphere) | (a == Act::Disc) | (a == Act::Surface) | (a == Act::PolyEnd);
-        }
+        draws += counts & 0xffffffffu;
+        organs += counts >> 32;
+    }
+    if (n > 0 && maxSym >= nSym) [[unlikely]] {
+        size_t i = 0;
+        while (sym[i] < nSym) ++i;
+        errModule = i;
+        return fmt::format("module {} has symbol id {}, which the grammar does not have", i,
+                           sym[i]);
     }
 
     Skeleton* sk = nullptr;
@@ -293,8 +358,10 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     st.color = ts.initialColor;
     st.scale = ts.initialScale;
     st.elasticity = ts.elasticity;
-    std::vector<State> stack;
+    std::vector<State> stack;  // stack[0 .. depth) are the open branches; it never shrinks
     stack.reserve(64);
+    size_t depth = 0;
+    TrigCache trig;
     std::vector<OpenPolygon> polygons;
     std::vector<V3> polyScratch;
     Bounds bounds;
@@ -360,21 +427,14 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                     const int32_t parent = st.bone;
                     const float r =
                         static_cast<float>(0.5 * st.width * ts.lineWidthScale * st.scale);
+                    uint32_t depth = 0;
                     if (parent >= 0) {
                         // The next segment on the same axis fixes its parent's tip radius.
                         if (sk->order[parent] == st.order) sk->radiusTip[parent] = r;
-                        sk->depth.push_back(sk->depth[parent] + 1);
-                    } else {
-                        sk->depth.push_back(0);
+                        depth = sk->depth[parent] + 1;
                     }
-                    sk->parent.push_back(parent);
-                    sk->restWorld.push_back(frameOf(st, base));
-                    sk->length.push_back(static_cast<float>(len));
-                    sk->radiusBase.push_back(r);
-                    sk->radiusTip.push_back(r);
-                    sk->order.push_back(st.order);
-                    sk->material.push_back(materialOf(st.color));
-                    sk->module.push_back(static_cast<uint32_t>(i));
+                    appendBone(*sk, parent, frameOf(st, base), static_cast<float>(len), r,
+                               st.order, depth, materialOf(st.color), static_cast<uint32_t>(i));
                     st.bone = static_cast<int32_t>(b);
                     bounds.add(base, r);
                     bounds.add(st.pos, r);
@@ -405,24 +465,42 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                 }
                 break;
             }
-            case Act::Left:
-                rotatePair(st.h, st.l, np ? p[0] * kDegToRad : angle);
+            case Act::Left: {
+                double c, sn;
+                trig.get((np ? p[0] * kDegToRad : angle), c, sn);
+                rotatePair(st.h, st.l, c, sn);
                 break;
-            case Act::Right:
-                rotatePair(st.h, st.l, -(np ? p[0] * kDegToRad : angle));
+            }
+            case Act::Right: {
+                double c, sn;
+                trig.get(-(np ? p[0] * kDegToRad : angle), c, sn);
+                rotatePair(st.h, st.l, c, sn);
                 break;
-            case Act::PitchDown:
-                rotatePair(st.h, st.u, -(np ? p[0] * kDegToRad : angle));
+            }
+            case Act::PitchDown: {
+                double c, sn;
+                trig.get(-(np ? p[0] * kDegToRad : angle), c, sn);
+                rotatePair(st.h, st.u, c, sn);
                 break;
-            case Act::PitchUp:
-                rotatePair(st.h, st.u, np ? p[0] * kDegToRad : angle);
+            }
+            case Act::PitchUp: {
+                double c, sn;
+                trig.get((np ? p[0] * kDegToRad : angle), c, sn);
+                rotatePair(st.h, st.u, c, sn);
                 break;
-            case Act::RollLeft:
-                rotatePair(st.l, st.u, -(np ? p[0] * kDegToRad : angle));
+            }
+            case Act::RollLeft: {
+                double c, sn;
+                trig.get(-(np ? p[0] * kDegToRad : angle), c, sn);
+                rotatePair(st.l, st.u, c, sn);
                 break;
-            case Act::RollRight:
-                rotatePair(st.l, st.u, np ? p[0] * kDegToRad : angle);
+            }
+            case Act::RollRight: {
+                double c, sn;
+                trig.get((np ? p[0] * kDegToRad : angle), c, sn);
+                rotatePair(st.l, st.u, c, sn);
                 break;
+            }
             case Act::TurnAround:
                 st.h = -st.h;
                 st.l = -st.l;
@@ -497,16 +575,19 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                 if (polygons.empty()) st.bone = -1;
                 break;
             case Act::Push:
-                stack.push_back(st);
+                if (depth == stack.size()) [[unlikely]]
+                    stack.push_back(st);
+                else
+                    copyState(stack[depth], st);
+                ++depth;
                 if (st.order < UINT16_MAX) ++st.order;
                 break;
             case Act::Pop:
-                if (stack.empty()) [[unlikely]] {
+                if (depth == 0) [[unlikely]] {
                     errModule = i;
                     return fmt::format("module {} (`]`): unbalanced `]`: no branch is open", i);
                 }
-                st = stack.back();
-                stack.pop_back();
+                copyState(st, stack[--depth]);
                 break;
             case Act::WidthDec:
                 st.width = np ? p[0] : std::max(0.0, st.width - ts.lineWidthIncrement);
@@ -643,6 +724,13 @@ Context makeContext(const Grammar& g, const InterpretOptions& o) {
     Context c;
     c.settings = resolveSettings(g, o);
     c.act = actionTable(g);
+    c.counts.assign(c.act.size() + 1, 0);
+    for (size_t i = 0; i < c.act.size(); ++i) {
+        const Act a = c.act[i];
+        if (a == Act::DrawF || a == Act::DrawG) c.counts[i] = 1;
+        if (a == Act::Sphere || a == Act::Disc || a == Act::Surface || a == Act::PolyEnd)
+            c.counts[i] = uint64_t{1} << 32;
+    }
     c.maxSegments = o.maxSegments;
     return c;
 }
