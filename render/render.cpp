@@ -453,7 +453,12 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     c.sunIrradiance = env.sun.color * env.sun.intensity;
     c.sky = env.sky;
     c.ground = env.ground;
-    c.groundY = env.ground.height ? *env.ground.height : (sc.bounds.empty() ? 0 : sc.bounds.min.y);
+    // By default the ground passes through the origin, where the turtle starts (a trunk's
+    // rounded base cap then sinks into it), unless the scene lies wholly above or below it.
+    c.groundY = env.ground.height ? *env.ground.height
+                : sc.bounds.empty() || (sc.bounds.min.y <= 0 && sc.bounds.max.y >= 0)
+                    ? 0.0f
+                    : sc.bounds.min.y;
     c.hazeDistance = env.ground.hazeDistance > 0   ? env.ground.hazeDistance
                      : env.ground.hazeDistance == 0 ? sc.sceneScale * 60.0f
                                                     : 0.0f;

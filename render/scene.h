@@ -58,7 +58,9 @@ struct Sky {
 /// An infinite horizontal plane under the plants.
 struct Ground {
     bool enabled = true;             ///< off: no ground, transparent background
-    std::optional<float> height;     ///< y of the plane; default: the scene's lowest point
+    /// y of the plane; default: 0, where the turtle starts, or the scene's lowest point when
+    /// the scene lies wholly above or below y = 0.
+    std::optional<float> height;
     Vec3 color{0.11f, 0.12f, 0.055f}; ///< albedo (grass and soil)
     /// Relative variation of the albedo over the ground (a soft noise pattern, so the ground
     /// does not read as a flat backdrop); 0: uniform.

@@ -26,6 +26,9 @@ struct GoldenCase {
     std::vector<std::string> options;
 };
 
+/// gtest prints a case by its name.
+void PrintTo(const GoldenCase& c, std::ostream* os) { *os << c.name; }
+
 /// Thresholds on 8-bit display values in 0..1: the same machine reproduces references
 /// exactly; another CPU may take other Embree code paths (AVX2 vs AVX-512), which moves a few
 /// edge pixels.
