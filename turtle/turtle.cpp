@@ -300,19 +300,21 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     const V3 tropism{ts.tropismDirection[0], ts.tropismDirection[1], ts.tropismDirection[2]};
     const bool hasTropism = dot(tropism, tropism) > 0;
 
-    // A check that every symbol belongs to the grammar, and upper bounds for the arrays: one
-    // add a module, of a per-symbol count (draws in the low 32 bits, organs in the high ones),
-    // summed over chunks short enough that the low half cannot carry into the high one.
+    // Building: a check that every symbol belongs to the grammar, and upper bounds for the
+    // arrays: one add a module, of a per-symbol count (draws in the low 32 bits, organs in the
+    // high ones), summed over chunks short enough that the low half cannot carry into the high
+    // one. The query pass, which runs after every derivation step, reads the string once and
+    // checks each symbol as it goes.
     size_t draws = 0, organs = 0;
     uint32_t maxSym = 0;
     constexpr size_t kChunk = size_t{1} << 31;
-    for (size_t start = 0; start < n; start += kChunk) {
+    for (size_t start = 0; kBuild && start < n; start += kChunk) {
         const size_t end = std::min(n, start + kChunk);
         uint64_t counts = 0;
         for (size_t i = start; i < end; ++i) {
             const uint32_t id = sym[i];
             maxSym = std::max(maxSym, id);
-            if constexpr (kBuild) counts += ctx.counts[std::min<size_t>(id, nSym)];
+            counts += ctx.counts[std::min<size_t>(id, nSym)];
         }
         draws += counts & 0xffffffffu;
         organs += counts >> 32;
@@ -392,6 +394,13 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     };
 
     for (size_t i = 0; i < n; ++i) {
+        if constexpr (!kBuild) {
+            if (sym[i] >= nSym) [[unlikely]] {
+                errModule = i;
+                return fmt::format("module {} has symbol id {}, which the grammar does not have",
+                                   i, sym[i]);
+            }
+        }
         const Act a = act[sym[i]];
         if (a == Act::None) continue;
         const double* p = params + ps[i];
