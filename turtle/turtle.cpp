@@ -203,8 +203,6 @@ struct OpenPolygon {
 struct Context {
     TurtleSettings settings;
     std::vector<Act> act;
-    std::vector<uint64_t> counts;  // per symbol, then 0 for ids past the grammar: 1 for F and G,
-                                   // 1 << 32 for the modules that make an organ
     size_t maxSegments = 0;
 };
 
@@ -237,8 +235,8 @@ void reserveLarge(std::vector<T>& v, size_t n) {
     if (e > a) madvise(reinterpret_cast<void*>(a), e - a, MADV_HUGEPAGE);
 }
 
-// Appends a bone. Flattened, so that the push_backs are inline: the arrays are reserved for
-// every F and G of the string, so none of them grows here.
+// Appends a bone. Flattened, so that the push_backs are inline: the arrays are reserved for a
+// bone per module, so none of them grows here.
 [[gnu::flatten]] void appendBone(Skeleton& sk, int32_t parent, const Rigid& rest, float length,
                                  float radius, uint16_t order, uint32_t depth, uint16_t material,
                                  uint32_t module) {
@@ -300,39 +298,17 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     const V3 tropism{ts.tropismDirection[0], ts.tropismDirection[1], ts.tropismDirection[2]};
     const bool hasTropism = dot(tropism, tropism) > 0;
 
-    // Building: a check that every symbol belongs to the grammar, and upper bounds for the
-    // arrays: one add a module, of a per-symbol count (draws in the low 32 bits, organs in the
-    // high ones), summed over chunks short enough that the low half cannot carry into the high
-    // one. The query pass, which runs after every derivation step, reads the string once and
-    // checks each symbol as it goes.
-    size_t draws = 0, organs = 0;
-    uint32_t maxSym = 0;
-    constexpr size_t kChunk = size_t{1} << 31;
-    for (size_t start = 0; kBuild && start < n; start += kChunk) {
-        const size_t end = std::min(n, start + kChunk);
-        uint64_t counts = 0;
-        for (size_t i = start; i < end; ++i) {
-            const uint32_t id = sym[i];
-            maxSym = std::max(maxSym, id);
-            counts += ctx.counts[std::min<size_t>(id, nSym)];
-        }
-        draws += counts & 0xffffffffu;
-        organs += counts >> 32;
-    }
-    if (n > 0 && maxSym >= nSym) [[unlikely]] {
-        size_t i = 0;
-        while (sym[i] < nSym) ++i;
-        errModule = i;
-        return fmt::format("module {} has symbol id {}, which the grammar does not have", i,
-                           sym[i]);
-    }
-
     Skeleton* sk = nullptr;
     Organs* og = nullptr;
     if constexpr (kBuild) {
         sk = &plant->skeleton;
         og = &plant->organs;
-        size_t nb = std::min(draws, ctx.maxSegments);
+        // Room for a bone per module (at most maxSegments), which no string exceeds, so the
+        // arrays never grow. Only the pages written are ever touched, so the unused capacity
+        // costs address space, not memory (as the derivation sizes its output by an upper
+        // bound); counting the F and G first costs a pass over the string, a fifth of the
+        // interpretation on a memory-bound machine.
+        const size_t nb = std::min(n, ctx.maxSegments);
         reserveLarge(sk->parent, nb);
         reserveLarge(sk->restWorld, nb);
         reserveLarge(sk->length, nb);
@@ -342,15 +318,7 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
         reserveLarge(sk->depth, nb);
         reserveLarge(sk->material, nb);
         reserveLarge(sk->module, nb);
-        og->kind.reserve(organs);
-        og->bone.reserve(organs);
-        og->frame.reserve(organs);
-        og->scale.reserve(organs);
-        og->material.reserve(organs);
-        og->module.reserve(organs);
-        og->surface.reserve(organs);
-        og->vertexStart.reserve(organs + 1);
-        og->vertexStart.push_back(0);
+        og->vertexStart.push_back(0);  // organs are few: their arrays grow as needed
     }
     std::vector<int32_t> surfaceIndex;  // per symbol: index into surfaceNames, -1 unused
     if constexpr (kBuild) surfaceIndex.assign(nSym, -1);
@@ -394,12 +362,10 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
     };
 
     for (size_t i = 0; i < n; ++i) {
-        if constexpr (!kBuild) {
-            if (sym[i] >= nSym) [[unlikely]] {
-                errModule = i;
-                return fmt::format("module {} has symbol id {}, which the grammar does not have",
-                                   i, sym[i]);
-            }
+        if (sym[i] >= nSym) [[unlikely]] {
+            errModule = i;
+            return fmt::format("module {} has symbol id {}, which the grammar does not have", i,
+                               sym[i]);
         }
         const Act a = act[sym[i]];
         if (a == Act::None) continue;
@@ -733,13 +699,6 @@ Context makeContext(const Grammar& g, const InterpretOptions& o) {
     Context c;
     c.settings = resolveSettings(g, o);
     c.act = actionTable(g);
-    c.counts.assign(c.act.size() + 1, 0);
-    for (size_t i = 0; i < c.act.size(); ++i) {
-        const Act a = c.act[i];
-        if (a == Act::DrawF || a == Act::DrawG) c.counts[i] = 1;
-        if (a == Act::Sphere || a == Act::Disc || a == Act::Surface || a == Act::PolyEnd)
-            c.counts[i] = uint64_t{1} << 32;
-    }
     c.maxSegments = o.maxSegments;
     return c;
 }
