@@ -1,10 +1,11 @@
 /// turtle_bench: turtle interpretation speed (issue 3, section 7) for the default example tree
 /// (ABOP Fig 2.6a) and million-segment plants (ABOP Fig 1.24a at n = 9: 1,953,125 segments;
-/// Fig 2.6a at n = 20), and the query pass alone (the turtle moving, nothing built). Each string is derived once, outside the timing; each iteration runs
-/// interpret() on it (one thread) and the figures are modules and segments per second, with the
-/// user-mode and kernel CPU time of the interpreting thread: the kernel's share is mostly the
-/// zeroing of the plant's fresh pages, which varies widely from run to run on a shared VM, so
-/// the user-mode figure is the one to compare code changes by.
+/// Fig 2.6a at n = 20), and the query pass alone (the turtle moving, nothing built). Each string is
+/// derived once, outside the timing; each iteration runs interpret() on it (one thread) and the
+/// figures are modules and segments per second, with the user-mode and kernel CPU time of the
+/// interpreting thread: the kernel's share is mostly the zeroing of the plant's fresh pages, which
+/// varies widely from run to run on a shared VM, so the user-mode figure is the one to compare code
+/// changes by.
 
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -167,9 +168,8 @@ int main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     std::printf("\nturtle (one thread; target: 20 M modules/s, a million segments in < 0.1 s)\n");
-    std::printf("%-26s %9s %9s %8s %8s %8s %11s %8s %11s\n", "workload", "modules",
-                "segments", "wall s", "user s", "sys s", "M modules/s", "M seg/s",
-                "M mod/user-s");
+    std::printf("%-26s %9s %9s %8s %8s %8s %11s %8s %11s\n", "workload", "modules", "segments",
+                "wall s", "user s", "sys s", "M modules/s", "M seg/s", "M mod/user-s");
     for (const auto& [label, f] : figures()) {
         double mps = static_cast<double>(f.modules) / f.seconds / 1e6;
         double sps = static_cast<double>(f.segments) / f.seconds / 1e6;
@@ -177,7 +177,8 @@ int main(int argc, char** argv) {
         std::printf("%-26s %9zu %9zu %8.4f %8.4f %8.4f %11.1f %8.1f %11.1f\n", label.c_str(),
                     f.modules, f.segments, f.seconds, f.userSeconds, f.sysSeconds, mps, sps, ups);
     }
-    std::printf("M modules/s and M seg/s per wall second; M mod/user-s per user-mode CPU second\n"
-                "(getrusage has 1-4 ms resolution: the n=10 user figure is not meaningful)\n");
+    std::printf(
+        "M modules/s and M seg/s per wall second; M mod/user-s per user-mode CPU second\n"
+        "(getrusage has 1-4 ms resolution: the n=10 user figure is not meaningful)\n");
     return 0;
 }

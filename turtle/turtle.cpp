@@ -408,8 +408,8 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                         if (sk->order[parent] == st.order) sk->radiusTip[parent] = r;
                         depth = sk->depth[parent] + 1;
                     }
-                    appendBone(*sk, parent, frameOf(st, base), static_cast<float>(len), r,
-                               st.order, depth, materialOf(st.color), static_cast<uint32_t>(i));
+                    appendBone(*sk, parent, frameOf(st, base), static_cast<float>(len), r, st.order,
+                               depth, materialOf(st.color), static_cast<uint32_t>(i));
                     st.bone = static_cast<int32_t>(b);
                     bounds.add(base, r);
                     bounds.add(st.pos, r);

@@ -292,9 +292,8 @@ TEST(TurtleSkeleton, StoresFiftySixBytesABone) {
     ASSERT_EQ(k.size(), 5u);
     EXPECT_EQ(sizeof(Rigid), 28u);
     const size_t perBone = sizeof(k.parent[0]) + sizeof(k.restWorld[0]) + sizeof(k.length[0]) +
-                           sizeof(k.radiusBase[0]) + sizeof(k.radiusTip[0]) +
-                           sizeof(k.order[0]) + sizeof(k.depth[0]) + sizeof(k.material[0]) +
-                           sizeof(k.module[0]);
+                           sizeof(k.radiusBase[0]) + sizeof(k.radiusTip[0]) + sizeof(k.order[0]) +
+                           sizeof(k.depth[0]) + sizeof(k.material[0]) + sizeof(k.module[0]);
     EXPECT_EQ(perBone, 56u);
     EXPECT_EQ(k.restWorld.size(), k.size());
     EXPECT_EQ(k.module.size(), k.size());
