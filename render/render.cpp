@@ -112,7 +112,8 @@ public:
         // which keeps it stratified, and a shift of the sample index, which pairs the
         // decisions' samples differently in every pixel so that they are not correlated.
         const uint64_t h = scramble[pair];
-        const int i = int((uint64_t(s) + (h & 0xFFFF)) % uint64_t(spp_));
+        int i = s + int(h & 0xFFFF);  // the index shift, below spp (see scramble())
+        i -= i >= spp_ ? spp_ : 0;
         const float* v = &values_[(size_t(pair) * spp_ + i) * 2];
         float x = v[0] + toUnit(h), y = v[1] + toUnit(h << 24);
         x -= x >= 1 ? 1 : 0;
@@ -120,10 +121,14 @@ public:
         return {std::min(x, 0.99999994f), std::min(y, 0.99999994f)};
     }
 
-    /// The per-pixel scramble of every decision.
-    static std::array<uint64_t, kPairs> scramble(uint64_t pixelKey) {
+    /// The per-pixel scramble of every decision: random bits for the rotation above bit 16,
+    /// and in the low 16 bits the index shift, already reduced below spp.
+    std::array<uint64_t, kPairs> scramble(uint64_t pixelKey) const {
         std::array<uint64_t, kPairs> out;
-        for (int p = 0; p < kPairs; ++p) out[p] = key(pixelKey, uint64_t(p) + 77);
+        for (int p = 0; p < kPairs; ++p) {
+            const uint64_t h = key(pixelKey, uint64_t(p) + 77);
+            out[p] = (h & ~uint64_t(0xFFFF)) | ((h >> 16) % uint64_t(spp_));
+        }
         return out;
     }
 
@@ -369,15 +374,43 @@ void setRay(RTCRay16& r, int k, const PendingRay& p) {
 }
 
 /// Occlusion queries for the lanes marked valid; clears the mark of every blocked lane.
-void occluded16(const ShadeContext& c, int* valid, const PendingRay* rays, uint64_t& count) {
+/// True when the ray (from tnear 0 to tfar) passes through the box: the slab test.
+bool hitsBox(const Bounds& b, const PendingRay& r) {
+    float t0 = 0, t1 = r.tfar;
+    const float o[3] = {r.origin.x, r.origin.y, r.origin.z};
+    const float d[3] = {r.dir.x, r.dir.y, r.dir.z};
+    const float lo[3] = {b.min.x, b.min.y, b.min.z};
+    const float hi[3] = {b.max.x, b.max.y, b.max.z};
+    for (int a = 0; a < 3; ++a) {
+        const float inv = 1.0f / d[a];  // +-inf for an axis-parallel ray: the test still holds
+        float tn = (lo[a] - o[a]) * inv, tf = (hi[a] - o[a]) * inv;
+        if (tn > tf) std::swap(tn, tf);
+        t0 = tn > t0 ? tn : t0;
+        t1 = tf < t1 ? tf : t1;
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+/// Occlusion queries for the lanes marked valid; clears the mark of every blocked lane. A ray
+/// that misses the scene's bounds (most sky and sun rays from the ground away from the plant)
+/// is answered here without Embree and counted in `culled`.
+void occluded16(const ShadeContext& c, int* valid, const PendingRay* rays, uint64_t& count,
+                uint64_t& culled) {
     alignas(64) RTCRay16 packet;
+    alignas(64) int send[16];
     clearPacket(packet);
     int any = 0;
     for (int k = 0; k < 16; ++k) {
-        if (valid[k]) {
-            setRay(packet, k, rays[k]);
-            ++any;
+        send[k] = 0;
+        if (!valid[k]) continue;
+        if (!hitsBox(c.scene->bounds, rays[k])) {
+            ++culled;
+            continue;
         }
+        setRay(packet, k, rays[k]);
+        send[k] = -1;
+        ++any;
     }
     if (!any) return;
     RTCIntersectContext ctx;
@@ -385,10 +418,10 @@ void occluded16(const ShadeContext& c, int* valid, const PendingRay* rays, uint6
     // Not RTC_INTERSECT_CONTEXT_FLAG_COHERENT: with it, Embree 3.13.5's rtcOccluded16 never
     // returns on instanced scenes (seen here on the instancing tests).
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    rtcOccluded16(valid, c.top, &ctx, &packet);
+    rtcOccluded16(send, c.top, &ctx, &packet);
     count += any;
     for (int k = 0; k < 16; ++k)
-        if (valid[k] && packet.tfar[k] < 0) valid[k] = 0;
+        if (send[k] && packet.tfar[k] < 0) valid[k] = 0;
 }
 
 /// The Embree hit of lane k of a packet, as a single hit.
@@ -487,7 +520,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     const int T = settings.tileSize;
     const int tilesX = (W + T - 1) / T, tilesY = (H + T - 1) / T;
     const int tileCount = tilesX * tilesY;
-    std::atomic<uint64_t> primary{0}, shadows{0}, indirect{0};
+    std::atomic<uint64_t> primary{0}, shadows{0}, indirect{0}, culledRays{0};
     std::atomic<bool> cancelled{false};
     std::atomic<int> tilesDone{0};
     std::mutex progressMutex;
@@ -500,7 +533,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
         _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
         _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
         const int x0 = (tile % tilesX) * T, y0 = (tile / tilesX) * T;
-        uint64_t nPrimary = 0, nShadow = 0, nIndirect = 0;
+        uint64_t nPrimary = 0, nShadow = 0, nIndirect = 0, nCulled = 0;
 
         for (int by = y0; by < std::min(y0 + T, H); by += 4) {
             for (int bx = x0; bx < std::min(x0 + T, W); bx += 4) {
@@ -514,10 +547,12 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                     const int px = bx + (k & 3), py = by + (k >> 2);
                     inImage[k] = (px < W && py < H) ? -1 : 0;
                     pixelKey[k] = key(seedKey, uint64_t(py) * W + px);
-                    scramble[k] = SamplePattern::scramble(pixelKey[k]);
+                    scramble[k] = pattern.scramble(pixelKey[k]);
                 }
                 Vec3 sum[16] = {};
                 float cover[16] = {};
+                Vec3 groundColor[16];
+                bool groundCached[16] = {};
                 for (int s = 0; s < spp; ++s) {
                     alignas(64) RTCRayHit16 rh;
                     for (int k = 0; k < 16; ++k) {
@@ -563,7 +598,13 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                             tHit[k] = (c.groundY - o.y) / d.y;
                             surf[k].p = o + d * tHit[k];
                             surf[k].n = surf[k].ng = {0, 1, 0};
-                            surf[k].m.color = groundAlbedo(c, surf[k].p);
+                            // The pattern changes over many pixels: one lookup a pixel serves
+                            // all of its samples.
+                            if (!groundCached[k]) {
+                                groundColor[k] = groundAlbedo(c, surf[k].p);
+                                groundCached[k] = true;
+                            }
+                            surf[k].m.color = groundColor[k];
                             surf[k].ground = true;
                         }
                         if (tHit[k] < kInf) {
@@ -591,7 +632,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                         const auto [s1, s2] = pattern.get(scramble[k], s, 1);
                         lane[k] = shaded[k] && sunRay(c, surf[k], d, s1, s2, rays[k]) ? -1 : 0;
                     }
-                    occluded16(c, lane, rays, nShadow);
+                    occluded16(c, lane, rays, nShadow, nCulled);
                     for (int k = 0; k < 16; ++k)
                         if (lane[k]) L[k] += rays[k].contribution;
 
@@ -607,7 +648,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                         if (c.bounces == 0 || surf[k].ground) query[k] = -1;
                         else trace[k] = -1;
                     }
-                    occluded16(c, query, rays, nIndirect);
+                    occluded16(c, query, rays, nIndirect, nCulled);
                     for (int k = 0; k < 16; ++k)
                         if (query[k]) L[k] += rays[k].contribution;
                     if (c.bounces > 0 && std::any_of(trace, trace + 16, [](int t) { return t; })) {
@@ -652,7 +693,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                                 lit[k] = -1;
                             }
                         }
-                        occluded16(c, lit, second, nShadow);
+                        occluded16(c, lit, second, nShadow, nCulled);
                         for (int k = 0; k < 16; ++k)
                             if (lit[k]) L[k] += second[k].contribution;
                     }
@@ -681,6 +722,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
         primary += nPrimary;
         shadows += nShadow;
         indirect += nIndirect;
+        culledRays += nCulled;
         const int done = ++tilesDone;
         if (progress) {
             std::lock_guard<std::mutex> lock(progressMutex);
@@ -703,6 +745,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
         stats->primaryRays = primary;
         stats->shadowRays = shadows;
         stats->indirectRays = indirect;
+        stats->culledRays = culledRays;
     }
     if (cancelled) {
         result.diagnostics.push_back(lsys::Diagnostic{"", 0, 0, "the render was cancelled", ""});

@@ -34,7 +34,10 @@ struct RenderStats {
     uint64_t primaryRays = 0;    ///< camera rays
     uint64_t shadowRays = 0;     ///< sun shadow rays
     uint64_t indirectRays = 0;   ///< sky and bounce rays
-    /// Every ray traced.
+    /// Shadow and sky rays answered without Embree because they miss the scene's bounds (not
+    /// counted in the three above).
+    uint64_t culledRays = 0;
+    /// Every ray traced by Embree.
     uint64_t rays() const { return primaryRays + shadowRays + indirectRays; }
 };
 
