@@ -198,7 +198,17 @@ std::vector<lsys::Diagnostic> Scene::commit() {
         bool changed = false;
         for (PlantData& p : s.plants) {
             if (!p.poseChanged || !p.geometry.get()) continue;
-            // Same topology, moved vertices: refit the BVH rather than rebuild it.
+            // Same topology, moved vertices: refit the BVH rather than rebuild it. Embree 3
+            // honours a geometry's REFIT quality only in a two-level (LOW quality) dynamic
+            // scene; in the MEDIUM scene of a still render every such commit rebuilt the whole
+            // BVH (bench/render_bench, 1.6 M triangles: 0.5 s a pose, refitted 0.03-0.05 s).
+            // The first posed commit switches the plant's scene over and builds once more;
+            // still renders keep the single-level BVH.
+            RTCScene holder = p.scene.get() ? p.scene.get() : s.top.get();
+            if (!(rtcGetSceneFlags(holder) & RTC_SCENE_FLAG_DYNAMIC)) {
+                rtcSetSceneBuildQuality(holder, RTC_BUILD_QUALITY_LOW);
+                rtcSetSceneFlags(holder, RTC_SCENE_FLAG_DYNAMIC);
+            }
             rtcSetGeometryBuildQuality(p.geometry.get(), RTC_BUILD_QUALITY_REFIT);
             rtcUpdateGeometryBuffer(p.geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0);
             rtcCommitGeometry(p.geometry.get());

@@ -78,13 +78,13 @@ read -r _ px py pz tx ty tz _ _ _ fov < <(grep '^camera ' "$ourLog")
 ground=$(awk '/^ground /{print $2}' "$ourLog")
 triangles=$(awk '/^triangles /{print $2}' "$ourLog")
 
-# The whole `sylva render` process, when the command exists (it has no bounces option: 0).
+# The whole `sylva render` process (parse, derive, mesh, BVH, render, PNG), when it is built.
 sylvaTimes=()
-if [[ -x "$sylva" && "$bounces" == 0 ]] && "$sylva" render --help >/dev/null 2>&1; then
+if [[ -x "$sylva" ]] && "$sylva" render --help >/dev/null 2>&1; then
     for ((r = 0; r < runs; r++)); do
         t0=$(now)
         "$sylva" render "$grammar" "${stepArgs[@]}" -o "$out/sylva.png" --size "$size" \
-            --spp "$spp" --threads "$threads" --quiet
+            --spp "$spp" --bounces "$bounces" --threads "$threads" --quiet
         sylvaTimes+=("$(echo "$(now) - $t0" | bc)")
     done
 fi
@@ -148,7 +148,7 @@ if sylva:
     print(f"  ours   whole `sylva render` process           {rng(sylva)}")
 print(f"  Cycles preparation (sync, BVH, light maps)    {rng(cy['prep'])}")
 print(f"  Cycles path tracing                           {rng(cy['trace'])}")
-print(f"  Cycles bpy.ops.render.render (prep + trace + save) {rng(cy['render'])}")
+print(f"  Cycles render (prep + trace + save)           {rng(cy['render'])}")
 print(f"  Blender OBJ import                            {rng(cy['import'])}")
 print(f"  Blender whole process (start, import, render) {rng(cy['wall'])}")
 m = statistics.median
