@@ -21,6 +21,8 @@ if(TARGET sylva_turtle)
         mesh_bench.cpp
     )
     target_link_libraries(mesh_bench PRIVATE sylva_turtle sylva_lsystem benchmark::benchmark)
+    target_compile_definitions(mesh_bench PRIVATE
+        SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endif()
 
 # render_bench: Embree throughput, renderer throughput and frame times, BVH build and refit,
