@@ -44,6 +44,7 @@ struct RenderOptions {
     std::optional<float> exposure;
     bool noGround = false;
     bool aovs = false;
+    bool floatExr = false;
     std::optional<int> bounces;
     std::optional<int> threads;
     std::optional<int> subdiv;
@@ -249,6 +250,10 @@ int runRender(const RenderOptions& o) {
                    "output");
         return kExitInput;
     }
+    if (o.floatExr && *format.value != render::ImageFormat::Exr) {
+        printError(scene.output, "--float-exr needs an .exr output");
+        return kExitInput;
+    }
     if (std::vector<lsys::Diagnostic> e = render::checkWritable(scene.output); !e.empty()) {
         for (lsys::Diagnostic& d : e)
             if (d.file.empty()) d.file = scene.output;
@@ -307,6 +312,7 @@ int runRender(const RenderOptions& o) {
     }
     render::WriteOptions writeOptions;
     writeOptions.exposure = scene.exposure;
+    writeOptions.floatExr = o.floatExr;
     if (std::vector<lsys::Diagnostic> e =
             render::writeImage(scene.output, *image.value, writeOptions);
         !e.empty()) {
@@ -353,12 +359,14 @@ void addRenderCommand(CLI::App& app, std::function<int()>& run) {
     cmd->add_option("--camera", o->camera,
                     "View framed on the scene: three-quarter (default), front, side, top, or "
                     "ortho- before any of them");
-    cmd->add_option("--sun", o->sun, "Sun direction AZIMUTH,ELEVATION in degrees (135,50)");
+    cmd->add_option("--sun", o->sun, "Sun direction AZIMUTH,ELEVATION in degrees (-30,45)");
     cmd->add_option("--exposure", o->exposure, "Exposure in stops (default 0)")
         ->check(CLI::Range(-30.0, 30.0));
     cmd->add_flag("--no-ground", o->noGround, "No ground plane: a transparent background");
     cmd->add_flag("--aovs", o->aovs,
                   "Add depth, normal and bone id channels (needs an .exr output)");
+    cmd->add_flag("--float-exr", o->floatExr,
+                  "Write EXR as 32-bit float instead of half (needs an .exr output)");
     cmd->add_option("--bounces", o->bounces,
                     "Diffuse bounces of indirect light, 0 or 1 "
                     "(default 0)")

@@ -159,6 +159,8 @@ TEST_F(RenderCli, BadOptionValues) {
     expectInputError({"render", "--sun", "10,95", "-o", out("a.png")},
                      "the elevation from -90 to 90 degrees");
     expectInputError({"render", "--aovs", "-o", out("a.png")}, "needs an .exr output");
+    expectInputError({"render", "--float-exr", "-o", out("a.png")},
+                     "--float-exr needs an .exr output");
     expectInputError({"render", "--bounces", "2", "-o", out("a.png")}, "--bounces");
 }
 
@@ -293,6 +295,23 @@ TEST_F(RenderCli, ExrWithAovsKeepsTheExtraChannels) {
     EXPECT_GT(image.value->channelCount(), 4);
     const std::vector<std::string>& c = image.value->channels;
     EXPECT_NE(std::find(c.begin(), c.end(), "Z"), c.end()) << ::testing::PrintToString(c);
+}
+
+TEST_F(RenderCli, FloatExrStoresFullFloats) {
+    for (const char* name : {"half.exr", "float.exr"}) {
+        std::vector<std::string> args = {"render", kGrammar, "-n", "2", "--size", "32x24",
+                                         "--spp", "2", "--quiet", "-o", out(name)};
+        if (std::string(name) == "float.exr") args.push_back("--float-exr");
+        RunResult r = sylva(args);
+        ASSERT_EQ(r.exitCode, 0) << r.err;
+    }
+    // The same pixels at 4 bytes a value instead of 2: noisy radiance compresses little.
+    EXPECT_GT(double(fs::file_size(out("float.exr"))), 1.3 * double(fs::file_size(out("half.exr"))));
+    sylva::lsys::Result<sylva::render::Image> a = sylva::render::readImage(out("half.exr"));
+    sylva::lsys::Result<sylva::render::Image> b = sylva::render::readImage(out("float.exr"));
+    ASSERT_TRUE(a.ok() && b.ok());
+    for (size_t i = 0; i < a.value->pixels.size(); ++i)
+        ASSERT_NEAR(a.value->pixels[i], b.value->pixels[i], 1e-3f * (1 + b.value->pixels[i]));
 }
 
 /// Runs `sylva args...` with its stdout and stderr on a pseudo-terminal; everything it wrote
