@@ -6,20 +6,13 @@
 #include <array>
 #include <cmath>
 
+#include "render/sampling.h"
+
 namespace sylva::render {
 
 namespace {
 
-Vec3 sub(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 add(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 mul(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
-float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(Vec3 a, Vec3 b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-Vec3 normalize(Vec3 a) { return mul(a, 1.0f / std::sqrt(dot(a, a))); }
-
-constexpr float kPi = 3.14159265358979f;
+using namespace math;  // NOLINT: vector algebra
 
 }  // namespace
 
@@ -74,7 +67,7 @@ Camera frameView(View view, Camera::Projection projection, const std::vector<Vec
         lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
         hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
     }
-    Vec3 center = mul(add(lo, hi), 0.5f);
+    Vec3 center = (lo + hi) * 0.5f;
     const float fill = std::clamp(1.0f - 2.0f * margin, 0.05f, 1.0f);
 
     Camera cam;
@@ -84,15 +77,15 @@ Camera frameView(View view, Camera::Projection projection, const std::vector<Vec
     if (projection == Camera::Projection::Orthographic) {
         float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f, z1 = -1e30f;
         for (const Vec3& p : points) {
-            const Vec3 c = sub(p, center);
+            const Vec3 c = p - center;
             x0 = std::min(x0, dot(c, u)), x1 = std::max(x1, dot(c, u));
             y0 = std::min(y0, dot(c, v)), y1 = std::max(y1, dot(c, v));
             z1 = std::max(z1, dot(c, w));
         }
-        const Vec3 mid = add(center, add(mul(u, 0.5f * (x0 + x1)), mul(v, 0.5f * (y0 + y1))));
+        const Vec3 mid = center + u * (0.5f * (x0 + x1)) + v * (0.5f * (y0 + y1));
         cam.height = std::max({(y1 - y0), (x1 - x0) / aspect, 1e-6f}) / fill;
         cam.target = mid;
-        cam.position = add(mid, mul(w, z1 + cam.height));  // in front of everything
+        cam.position = mid + w * (z1 + cam.height);  // in front of everything
         return cam;
     }
     // Perspective: the smallest distance along w at which every point is inside the frustum
@@ -103,7 +96,7 @@ Camera frameView(View view, Camera::Projection projection, const std::vector<Vec
     auto fitDistance = [&](Vec3 c0) {
         float distance = 0;
         for (const Vec3& p : points) {
-            const Vec3 c = sub(p, c0);
+            const Vec3 c = p - c0;
             const float x = dot(c, u), y = dot(c, v), z = dot(c, w);
             distance = std::max({distance, z + std::abs(x) / tanX, z + std::abs(y) / tanY});
         }
@@ -112,17 +105,16 @@ Camera frameView(View view, Camera::Projection projection, const std::vector<Vec
     float distance = fitDistance(center);
     float sx0 = 1e30f, sx1 = -1e30f, sy0 = 1e30f, sy1 = -1e30f;
     for (const Vec3& p : points) {
-        const Vec3 c = sub(p, center);
+        const Vec3 c = p - center;
         const float depth = std::max(distance - dot(c, w), 1e-6f);
         const float sx = dot(c, u) / depth, sy = dot(c, v) / depth;
         sx0 = std::min(sx0, sx), sx1 = std::max(sx1, sx);
         sy0 = std::min(sy0, sy), sy1 = std::max(sy1, sy);
     }
-    center = add(center, add(mul(u, 0.5f * (sx0 + sx1) * distance),
-                             mul(v, 0.5f * (sy0 + sy1) * distance)));
+    center = center + u * (0.5f * (sx0 + sx1) * distance) + v * (0.5f * (sy0 + sy1) * distance);
     distance = fitDistance(center);
     cam.target = center;
-    cam.position = add(center, mul(w, distance));
+    cam.position = center + w * distance;
     return cam;
 }
 

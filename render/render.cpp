@@ -23,53 +23,14 @@
 #include <mutex>
 
 #include "render/embree_scene.h"
+#include "render/sampling.h"
 
 namespace sylva::render {
 
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
+using namespace math;  // NOLINT: the renderer's vector algebra and sampling
 constexpr float kInf = std::numeric_limits<float>::infinity();
-
-// ---- small vector algebra -------------------------------------------------------------------
-Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 operator*(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
-Vec3 operator*(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
-Vec3 operator-(Vec3 a) { return {-a.x, -a.y, -a.z}; }
-Vec3& operator+=(Vec3& a, Vec3 b) { return a = a + b; }
-float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(Vec3 a, Vec3 b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-Vec3 normalize(Vec3 a) {
-    const float l2 = dot(a, a);
-    return l2 > 0 ? a * (1.0f / std::sqrt(l2)) : Vec3{0, 1, 0};
-}
-Vec3 lerp(Vec3 a, Vec3 b, float t) { return a * (1 - t) + b * t; }
-
-/// An orthonormal basis around unit n (Duff et al. 2017, "Building an Orthonormal Basis,
-/// Revisited").
-void basis(Vec3 n, Vec3& t, Vec3& b) {
-    const float sign = std::copysign(1.0f, n.z);
-    const float a = -1.0f / (sign + n.z);
-    const float c = n.x * n.y * a;
-    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
-    b = {c, sign + n.y * n.y * a, -n.y};
-}
-
-// ---- random numbers keyed by (seed, frame, pixel, sample, dimension) -----------------------
-uint64_t mix64(uint64_t x) {
-    // SplitMix64's finaliser.
-    x ^= x >> 30;
-    x *= 0xbf58476d1ce4e5b9ULL;
-    x ^= x >> 27;
-    x *= 0x94d049bb133111ebULL;
-    x ^= x >> 31;
-    return x;
-}
-uint64_t key(uint64_t a, uint64_t b) { return mix64(a ^ (mix64(b) + 0x9e3779b97f4a7c15ULL)); }
-float toUnit(uint64_t h) { return static_cast<float>(h >> 40) * (1.0f / 16777216.0f); }
 
 /// Stratified 2D sample sets, one per decision (pixel position, sun disc, hemisphere, sun at
 /// the bounce): a jittered grid when spp is a perfect square, otherwise Latin hypercube
@@ -136,30 +97,6 @@ private:
     int spp_;
     std::vector<float> values_;
 };
-
-/// Tent filter of radius 1 pixel, by importance sampling (pbrt-v4's filter sampling): the
-/// sample offset is drawn from the filter and every sample has weight 1.
-float sampleTent(float u) {
-    return u < 0.5f ? std::sqrt(2.0f * u) - 1.0f : 1.0f - std::sqrt(2.0f - 2.0f * u);
-}
-
-/// Cosine-weighted direction around n (Malley's method).
-Vec3 sampleCosine(Vec3 n, float u1, float u2) {
-    const float r = std::sqrt(u1), phi = 2 * kPi * u2;
-    Vec3 t, b;
-    basis(n, t, b);
-    const float x = r * std::cos(phi), y = r * std::sin(phi);
-    return normalize(t * x + b * y + n * std::sqrt(std::max(0.0f, 1 - u1)));
-}
-
-/// A direction uniformly within the cone of half-angle with cosine `cosMax` around d.
-Vec3 sampleCone(Vec3 d, float cosMax, float u1, float u2) {
-    const float c = 1 - u1 * (1 - cosMax);
-    const float s = std::sqrt(std::max(0.0f, 1 - c * c)), phi = 2 * kPi * u2;
-    Vec3 t, b;
-    basis(d, t, b);
-    return normalize(t * (s * std::cos(phi)) + b * (s * std::sin(phi)) + d * c);
-}
 
 // ---- the scene as the shader sees it ---------------------------------------------------------
 struct ShadeContext {

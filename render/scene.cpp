@@ -60,6 +60,23 @@ Bounds meshBounds(const turtle::SkinnedMesh& mesh) {
     return b;
 }
 
+/// The corners of every placed plant's box, in world space (instanced scenes).
+std::vector<Vec3> placedCorners(const Scene::Impl& s) {
+    std::vector<Bounds> plantBounds;
+    for (const PlantData& p : s.plants) plantBounds.push_back(meshBounds(p.mesh));
+    std::vector<Vec3> corners;
+    for (const InstanceData& inst : s.instances) {
+        const Bounds& b = plantBounds[inst.plant];
+        if (b.empty()) continue;
+        for (int c = 0; c < 8; ++c)
+            corners.push_back(transformPoint(inst.transform,
+                                             Vec3{(c & 1) ? b.max.x : b.min.x,
+                                                  (c & 2) ? b.max.y : b.min.y,
+                                                  (c & 4) ? b.max.z : b.min.z}));
+    }
+    return corners;
+}
+
 /// Creates the triangle geometry reading `mesh`'s arrays in place.
 GeometryHandle makeTriangles(RTCDevice device, turtle::SkinnedMesh& mesh) {
     GeometryHandle g(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE));
@@ -227,17 +244,7 @@ std::vector<lsys::Diagnostic> Scene::commit() {
             if (!b.empty()) grow(s.bounds, b.min), grow(s.bounds, b.max);
         }
     } else {
-        std::vector<Bounds> plantBounds;
-        for (const PlantData& p : s.plants) plantBounds.push_back(meshBounds(p.mesh));
-        for (const InstanceData& inst : s.instances) {
-            const Bounds& b = plantBounds[inst.plant];
-            if (b.empty()) continue;
-            for (int c = 0; c < 8; ++c)
-                grow(s.bounds, transformPoint(inst.transform,
-                                              Vec3{(c & 1) ? b.max.x : b.min.x,
-                                                   (c & 2) ? b.max.y : b.min.y,
-                                                   (c & 4) ? b.max.z : b.min.z}));
-        }
+        for (const Vec3& p : placedCorners(s)) grow(s.bounds, p);
     }
     if (!s.bounds.empty()) {
         const float dx = s.bounds.max.x - s.bounds.min.x, dy = s.bounds.max.y - s.bounds.min.y,
@@ -261,18 +268,7 @@ std::vector<Vec3> Scene::framingPoints(size_t maxPoints) const {
                 points.push_back(p.mesh.positions[i]);
         return points;
     }
-    std::vector<Bounds> plantBounds;
-    for (const PlantData& p : s.plants) plantBounds.push_back(meshBounds(p.mesh));
-    for (const InstanceData& inst : s.instances) {
-        const Bounds& b = plantBounds[inst.plant];
-        if (b.empty()) continue;
-        for (int c = 0; c < 8; ++c)
-            points.push_back(transformPoint(inst.transform,
-                                            Vec3{(c & 1) ? b.max.x : b.min.x,
-                                                 (c & 2) ? b.max.y : b.min.y,
-                                                 (c & 4) ? b.max.z : b.min.z}));
-    }
-    return points;
+    return placedCorners(s);
 }
 size_t Scene::plantCount() const { return impl_->plants.size(); }
 size_t Scene::instanceCount() const {

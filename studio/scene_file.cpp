@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "lsystem/source.h"
 #include "turtle/subdivide.h"
 
 namespace sylva::studio {
@@ -48,20 +49,6 @@ const char* typeName(toml::node_type t) {
     }
 }
 
-size_t editDistance(std::string_view a, std::string_view b) {
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-        size_t diagonal = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= b.size(); ++j) {
-            const size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
-            diagonal = up;
-        }
-    }
-    return row[b.size()];
-}
 
 // Collects diagnostics and reads typed values, reporting at the value's position.
 class Reader {
@@ -92,7 +79,7 @@ class Reader {
         std::string_view best;
         size_t bestDistance = 3;
         for (std::string_view k : known) {
-            const size_t d = editDistance(key.str(), k);
+            const size_t d = lsys::editDistance(key.str(), k);
             if (d < bestDistance) best = k, bestDistance = d;
         }
         if (!best.empty()) {
