@@ -40,11 +40,17 @@ def parse():
                    metavar=("PX", "PY", "PZ", "TX", "TY", "TZ", "FOVY"),
                    help="eye and target in Sylva's Y-up coordinates, vertical field of view")
     p.add_argument("--ground", type=float, default=None, help="ground height (Sylva's Y)")
-    # The defaults of render::Environment (render/scene.h).
-    p.add_argument("--sun", type=float, nargs=2, default=(135.0, 50.0), metavar=("AZ", "EL"))
+    # render::Environment (render/scene.h); cycles-compare.sh passes the values render_bench
+    # --cycles-match prints, so that both renderers light the same scene.
+    p.add_argument("--sun", type=float, nargs=2, default=(-30.0, 45.0), metavar=("AZ", "EL"),
+                   help="degrees: azimuth clockwise from +Z toward +X seen from above, elevation")
     p.add_argument("--sun-radius", type=float, default=0.5, help="angular radius, degrees")
     p.add_argument("--sun-intensity", type=float, default=3.0)
+    p.add_argument("--sun-color", type=float, nargs=3, default=(1.0, 0.95, 0.88))
+    p.add_argument("--sky-zenith", type=float, nargs=3, default=(0.25, 0.45, 0.95))
+    p.add_argument("--sky-horizon", type=float, nargs=3, default=(0.75, 0.85, 1.0))
     p.add_argument("--sky-intensity", type=float, default=0.6)
+    p.add_argument("--ground-color", type=float, nargs=3, default=(0.11, 0.12, 0.055))
     return p.parse_args(argv)
 
 
@@ -90,7 +96,7 @@ def add_sun(a):
     toward = y_up(math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az))
     data = bpy.data.lights.new("sun", type="SUN")
     data.energy = a.sun_intensity          # irradiance on a surface facing the sun
-    data.color = (1.0, 0.95, 0.88)
+    data.color = tuple(a.sun_color)
     data.angle = math.radians(2 * a.sun_radius)  # Blender takes the disc's diameter
     sun = bpy.data.objects.new("sun", data)
     # A sun light shines along its -Z: point +Z at the sun.
@@ -112,8 +118,8 @@ def add_sky(a):
     root = nt.nodes.new("ShaderNodeMath")
     root.operation = "SQRT"
     mix = nt.nodes.new("ShaderNodeMixRGB")
-    mix.inputs[1].default_value = (0.75, 0.85, 1.0, 1.0)  # horizon
-    mix.inputs[2].default_value = (0.25, 0.45, 0.95, 1.0)  # zenith
+    mix.inputs[1].default_value = (*a.sky_horizon, 1.0)
+    mix.inputs[2].default_value = (*a.sky_zenith, 1.0)
     bg = nt.nodes.new("ShaderNodeBackground")
     bg.inputs["Strength"].default_value = a.sky_intensity
     out = nt.nodes.new("ShaderNodeOutputWorld")
@@ -126,7 +132,7 @@ def add_sky(a):
     bpy.context.scene.world = world
 
 
-def add_ground(height, extent):
+def add_ground(height, extent, color):
     # A large quad, as render.cpp's analytic ground plane (two triangles in Cycles' BVH).
     mesh = bpy.data.meshes.new("ground")
     e = extent
@@ -134,8 +140,7 @@ def add_ground(height, extent):
                      [(0, 1, 2, 3)])
     mat = bpy.data.materials.new("ground")
     mat.use_nodes = True
-    mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (
-        0.16, 0.14, 0.09, 1.0)
+    mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (*color, 1.0)
     mat.node_tree.nodes["Principled BSDF"].inputs["Specular"].default_value = 0.0
     mesh.materials.append(mat)
     obj = bpy.data.objects.new("ground", mesh)
@@ -191,7 +196,7 @@ def main():
     add_sun(a)
     add_sky(a)
     ground = a.ground if a.ground is not None else lo.z
-    add_ground(ground, max((hi - lo).length, 1.0) * 500)
+    add_ground(ground, max((hi - lo).length, 1.0) * 500, a.ground_color)
 
     t0 = time.perf_counter()
     bpy.ops.render.render(write_still=True)

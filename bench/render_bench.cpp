@@ -247,6 +247,14 @@ render::Bounds meshBounds(const turtle::SkinnedMesh& m) {
     return b;
 }
 
+/// The ground plane's height as render.cpp places it (render/scene.h, Ground::height): 0 where
+/// the turtle starts, or the scene's lowest point when the scene lies wholly above or below 0.
+float groundHeight(const render::Environment& env, const render::Bounds& b) {
+    if (env.ground.height) return *env.ground.height;
+    if (b.empty()) return 0;
+    return (b.min.y <= 0 && b.max.y >= 0) ? 0.0f : b.min.y;
+}
+
 // ---- small helpers for the raw rays -----------------------------------------------------------
 Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
@@ -401,7 +409,7 @@ RawResult traceRawKernel(const render::Scene& scene, const render::Camera& camer
     const render::Bounds sb = scene.bounds();
     const Vec3 ext = sb.max - sb.min;
     const float eps = std::max(std::sqrt(dot(ext, ext)), 1e-3f) * 2e-5f;
-    const float groundY = sb.min.y;
+    const float groundY = groundHeight(env, sb);
     const Vec3 sunDir = env.sun.direction();
     const float cosMax = std::cos(env.sun.angularRadius * kPi / 180.0f);
     const bool ground = env.ground.enabled;
@@ -769,8 +777,17 @@ int main(int argc, char** argv) {
                 std::printf("camera %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.4f\n",
                             cam.position.x, cam.position.y, cam.position.z, cam.target.x,
                             cam.target.y, cam.target.z, cam.up.x, cam.up.y, cam.up.z, cam.fovY);
-                const render::Bounds b = scene.bounds();
-                std::printf("ground %.6f\n", b.min.y);
+                std::printf("ground %.6f\n", groundHeight(env, scene.bounds()));
+                const render::Sun& sun = env.sun;
+                std::printf("sun %.4f %.4f %.4f %.4f %.4f %.4f %.4f\n", sun.azimuth,
+                            sun.elevation, sun.angularRadius, sun.intensity, sun.color.x,
+                            sun.color.y, sun.color.z);
+                const render::Sky& sky = env.sky;
+                std::printf("sky %.4f %.4f %.4f %.4f %.4f %.4f %.4f\n", sky.zenith.x,
+                            sky.zenith.y, sky.zenith.z, sky.horizon.x, sky.horizon.y,
+                            sky.horizon.z, sky.intensity);
+                std::printf("groundcolor %.4f %.4f %.4f\n", env.ground.color.x,
+                            env.ground.color.y, env.ground.color.z);
                 std::printf("triangles %zu\n", tree.mesh.triangleCount());
             }
             const Frame f = renderFrame(scene, cam, env, W, H, o.spp, bounces, o.threads,

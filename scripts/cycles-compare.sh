@@ -76,6 +76,9 @@ ourLog="$out/ours.txt"
     --bounces "$bounces" --threads "$threads" --runs "$runs" --image "$out/ours.png" >"$ourLog"
 read -r _ px py pz tx ty tz _ _ _ fov < <(grep '^camera ' "$ourLog")
 ground=$(awk '/^ground /{print $2}' "$ourLog")
+read -r _ sunAz sunEl sunRadius sunIntensity sunR sunG sunB < <(grep '^sun ' "$ourLog")
+read -r _ zr zg zb hr hg hb skyIntensity < <(grep '^sky ' "$ourLog")
+read -r _ gr gg gb < <(grep '^groundcolor ' "$ourLog")
 triangles=$(awk '/^triangles /{print $2}' "$ourLog")
 
 # The whole `sylva render` process (parse, derive, mesh, BVH, render, PNG), when it is built.
@@ -98,7 +101,10 @@ for ((r = 0; r < runs; r++)); do
     blender -b --factory-startup --python "$root/bench/cycles_scene.py" -- --mesh "$mesh" \
         --out "$out/cycles.png" --size "$size" --samples "$spp" --bounces "$bounces" \
         --threads "$threads" --camera "$px" "$py" "$pz" "$tx" "$ty" "$tz" "$fov" \
-        --ground "$ground" >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
+        --ground "$ground" --ground-color "$gr" "$gg" "$gb" --sun "$sunAz" "$sunEl" \
+        --sun-radius "$sunRadius" --sun-intensity "$sunIntensity" --sun-color "$sunR" "$sunG" \
+        "$sunB" --sky-zenith "$zr" "$zg" "$zb" --sky-horizon "$hr" "$hg" "$hb" \
+        --sky-intensity "$skyIntensity" >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
     wall=$(echo "$(now) - $t0" | bc)
     line=$(grep '^cycles import' "$log") || { cat "$log" >&2; exit 1; }
     # Cycles' own clock (Time:MM:SS.ss since the render began) at the first sample and at the end.
