@@ -52,13 +52,24 @@ double alphaSum(const Image& img) {
     return sum;
 }
 
+/// The default environment without a ground: a transparent background.
+Environment withoutGround() {
+    Environment env;
+    env.ground.enabled = false;
+    return env;
+}
+
+/// A scene of one tube of width 0.1 and length 1 standing at the origin, committed.
+void commitTube(Scene& scene) {
+    scene.addPlant(test::cylinder(0.05f, 1.0f), 0);
+    ASSERT_TRUE(scene.commit().empty());
+}
+
 TEST(RenderCoverage, OrthographicTubeCoversWidthTimesLength) {
     // A tube of width w = 0.1 and length l = 1 seen from the front covers w * l of the view.
     Scene scene;
-    scene.addPlant(test::cylinder(0.05f, 1.0f), 0);
-    ASSERT_TRUE(scene.commit().empty());
-    Environment env;
-    env.ground.enabled = false;
+    ASSERT_NO_FATAL_FAILURE(commitTube(scene));
+    const Environment env = withoutGround();
     RenderSettings s;
     s.width = s.height = 192;
     s.spp = 16;
@@ -74,10 +85,8 @@ TEST(RenderCoverage, OrthographicTubeCoversWidthTimesLength) {
 
 TEST(RenderCoverage, OrthoFrontFramingKeepsTheWholeTubeInFrame) {
     Scene scene;
-    scene.addPlant(test::cylinder(0.05f, 1.0f), 0);
-    ASSERT_TRUE(scene.commit().empty());
-    Environment env;
-    env.ground.enabled = false;
+    ASSERT_NO_FATAL_FAILURE(commitTube(scene));
+    const Environment env = withoutGround();
     RenderSettings s;
     s.width = 160;
     s.height = 120;
