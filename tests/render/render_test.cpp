@@ -246,7 +246,7 @@ TEST(RenderInstances, TwoCopiesCoverTwiceTheArea) {
     EXPECT_NEAR(a2 / a1, 1.25, 0.03);
 }
 
-TEST(RenderScene, UpdatePoseRefitsMovedVertices) {
+TEST(RenderScene, SuccessivePosesRefitMovedVertices) {
     turtle::SkinnedMesh m = test::cylinder(0.05f, 1.0f);
     std::vector<Vec3> moved = m.positions;
     for (Vec3& p : moved) p.x += 0.3f;
@@ -274,6 +274,12 @@ TEST(RenderScene, UpdatePoseRefitsMovedVertices) {
     ASSERT_TRUE(scene.commit().empty());
     EXPECT_NEAR(centroidX(renderOrFail(scene, cam, env, s)), 0.3, 0.01);
     EXPECT_NEAR(scene.bounds().min.x, 0.25f, 1e-5f);
+    // A second pose (the first switched the plant to a refittable BVH; this one refits it).
+    for (Vec3& p : moved) p.x += 0.3f;
+    scene.updatePose(0, moved, normals);
+    ASSERT_TRUE(scene.commit().empty());
+    EXPECT_NEAR(centroidX(renderOrFail(scene, cam, env, s)), 0.6, 0.01);
+    EXPECT_NEAR(scene.bounds().max.x, 0.65f, 1e-5f);
 }
 
 TEST(RenderDeterminism, SameImageAtAnyThreadCount) {
