@@ -371,6 +371,12 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
         if (a == Act::None) continue;
         const double* p = params + ps[i];
         const uint32_t np = ps[i + 1] - ps[i];
+        // Turns the frame pair (x, y) by the module's angle (or the angle increment), signed.
+        auto turn = [&](V3& x, V3& y, double sign) {
+            double c, sn;
+            trig.get(sign * (np ? p[0] * kDegToRad : angle), c, sn);
+            rotatePair(x, y, c, sn);
+        };
         if (a < Act::QueryP) {
             for (uint32_t k = 0; k < np; ++k)
                 if (!std::isfinite(p[k])) [[unlikely]] {
@@ -440,42 +446,13 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                 }
                 break;
             }
-            case Act::Left: {
-                double c, sn;
-                trig.get((np ? p[0] * kDegToRad : angle), c, sn);
-                rotatePair(st.h, st.l, c, sn);
-                break;
-            }
-            case Act::Right: {
-                double c, sn;
-                trig.get(-(np ? p[0] * kDegToRad : angle), c, sn);
-                rotatePair(st.h, st.l, c, sn);
-                break;
-            }
-            case Act::PitchDown: {
-                double c, sn;
-                trig.get(-(np ? p[0] * kDegToRad : angle), c, sn);
-                rotatePair(st.h, st.u, c, sn);
-                break;
-            }
-            case Act::PitchUp: {
-                double c, sn;
-                trig.get((np ? p[0] * kDegToRad : angle), c, sn);
-                rotatePair(st.h, st.u, c, sn);
-                break;
-            }
-            case Act::RollLeft: {
-                double c, sn;
-                trig.get(-(np ? p[0] * kDegToRad : angle), c, sn);
-                rotatePair(st.l, st.u, c, sn);
-                break;
-            }
-            case Act::RollRight: {
-                double c, sn;
-                trig.get((np ? p[0] * kDegToRad : angle), c, sn);
-                rotatePair(st.l, st.u, c, sn);
-                break;
-            }
+            // The six turns (ABOP 1.5): + - about U, & ^ about L, \ / about H.
+            case Act::Left: turn(st.h, st.l, 1); break;
+            case Act::Right: turn(st.h, st.l, -1); break;
+            case Act::PitchDown: turn(st.h, st.u, -1); break;
+            case Act::PitchUp: turn(st.h, st.u, 1); break;
+            case Act::RollLeft: turn(st.l, st.u, -1); break;
+            case Act::RollRight: turn(st.l, st.u, 1); break;
             case Act::TurnAround:
                 st.h = -st.h;
                 st.l = -st.l;
