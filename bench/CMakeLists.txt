@@ -5,24 +5,15 @@ add_executable(lsystem_bench
 )
 target_link_libraries(lsystem_bench PRIVATE sylva_lsystem benchmark::benchmark)
 
-# turtle_bench: turtle interpretation speed (issue 3, section 7); run by hand.
+# turtle_bench (turtle interpretation speed) and mesh_bench (tubes, refinement, stencils, export
+# on a synthetic cage and on real plants): issue 3, section 7; run by hand.
 if(TARGET sylva_turtle)
-    add_executable(turtle_bench
-        turtle_bench.cpp
-    )
-    target_link_libraries(turtle_bench PRIVATE sylva_turtle sylva_lsystem benchmark::benchmark)
-    target_compile_definitions(turtle_bench PRIVATE
-        SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
-endif()
-
-# mesh_bench: stencils, refinement and glb writing (issue 3, section 7); run by hand.
-if(TARGET sylva_turtle)
-    add_executable(mesh_bench
-        mesh_bench.cpp
-    )
-    target_link_libraries(mesh_bench PRIVATE sylva_turtle sylva_lsystem benchmark::benchmark)
-    target_compile_definitions(mesh_bench PRIVATE
-        SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+    foreach(bench turtle_bench mesh_bench)
+        add_executable(${bench} ${bench}.cpp)
+        target_link_libraries(${bench} PRIVATE sylva_turtle sylva_lsystem benchmark::benchmark)
+        target_compile_definitions(${bench} PRIVATE
+            SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+    endforeach()
 endif()
 
 # render_bench: Embree throughput, renderer throughput and frame times, BVH build and refit,

@@ -41,6 +41,7 @@
 #include "lsystem/parse.h"
 #include "render/camera.h"
 #include "render/embree_scene.h"
+#include "render/sampling.h"
 #include "render/image.h"
 #include "render/render.h"
 #include "render/scene.h"
@@ -59,7 +60,6 @@ namespace lsys = sylva::lsys;
 using render::Vec3;
 using Clock = std::chrono::steady_clock;
 
-constexpr float kPi = 3.14159265358979f;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 double since(Clock::time_point t) {
@@ -255,51 +255,8 @@ float groundHeight(const render::Environment& env, const render::Bounds& b) {
     return (b.min.y <= 0 && b.max.y >= 0) ? 0.0f : b.min.y;
 }
 
-// ---- small helpers for the raw rays -----------------------------------------------------------
-Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 operator*(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
-float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(Vec3 a, Vec3 b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-Vec3 normalize(Vec3 a) {
-    const float l2 = dot(a, a);
-    return l2 > 0 ? a * (1.0f / std::sqrt(l2)) : Vec3{0, 1, 0};
-}
-uint64_t mix64(uint64_t x) {
-    x ^= x >> 30;
-    x *= 0xbf58476d1ce4e5b9ULL;
-    x ^= x >> 27;
-    x *= 0x94d049bb133111ebULL;
-    x ^= x >> 31;
-    return x;
-}
-float unit(uint64_t h) { return static_cast<float>(h >> 40) * (1.0f / 16777216.0f); }
-float tent(float u) {
-    return u < 0.5f ? std::sqrt(2.0f * u) - 1.0f : 1.0f - std::sqrt(2.0f - 2.0f * u);
-}
-void basis(Vec3 n, Vec3& t, Vec3& b) {
-    const float sign = std::copysign(1.0f, n.z);
-    const float a = -1.0f / (sign + n.z);
-    const float c = n.x * n.y * a;
-    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
-    b = {c, sign + n.y * n.y * a, -n.y};
-}
-Vec3 sampleCosine(Vec3 n, float u1, float u2) {
-    const float r = std::sqrt(u1), phi = 2 * kPi * u2;
-    Vec3 t, b;
-    basis(n, t, b);
-    return normalize(t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
-                     n * std::sqrt(std::max(0.0f, 1 - u1)));
-}
-Vec3 sampleCone(Vec3 d, float cosMax, float u1, float u2) {
-    const float c = 1 - u1 * (1 - cosMax);
-    const float s = std::sqrt(std::max(0.0f, 1 - c * c)), phi = 2 * kPi * u2;
-    Vec3 t, b;
-    basis(d, t, b);
-    return normalize(t * (s * std::cos(phi)) + b * (s * std::sin(phi)) + d * c);
-}
+// ---- small helpers for the raw rays: the renderer's own (render/sampling.h) ---------------
+using namespace render::math;  // NOLINT
 
 void setRay(RTCRay& r, Vec3 o, Vec3 d, float tfar) {
     r.org_x = o.x, r.org_y = o.y, r.org_z = o.z;
@@ -443,8 +400,8 @@ RawResult traceRawKernel(const render::Scene& scene, const render::Camera& camer
                         const int px = bx + (k & 3), py = by + (k >> 2);
                         val[k] = (px < W && py < H) ? -1 : 0;
                         const uint64_t h = mix64((uint64_t(py) * W + px) * 1024 + s);
-                        const float sx = 2 * (px + 0.5f + tent(unit(h))) / W - 1;
-                        const float sy = 1 - 2 * (py + 0.5f + tent(unit(mix64(h)))) / H;
+                        const float sx = 2 * (px + 0.5f + sampleTent(toUnit(h))) / W - 1;
+                        const float sy = 1 - 2 * (py + 0.5f + sampleTent(toUnit(mix64(h)))) / H;
                         const Vec3 d = val[k] ? cam.dir(sx, sy) : cam.w * -1.0f;
                         setRay16(p.ray, k, cam.position, d, kInf);
                         p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
@@ -523,7 +480,7 @@ RawResult traceRawKernel(const render::Scene& scene, const render::Camera& camer
                 }
                 if (dot(ng, d) > 0) ng = ng * -1.0f;  // toward the viewer
                 const uint64_t h = mix64(uint64_t(i) * 16 + k + 0x5bd1e995ULL * x0 + y0);
-                const Vec3 l = sampleCone(sunDir, cosMax, unit(h), unit(mix64(h)));
+                const Vec3 l = sampleCone(sunDir, cosMax, toUnit(h), toUnit(mix64(h)));
                 // Leaves pass light from behind: the ray leaves from the sun's side.
                 const Vec3 side = dot(ng, l) > 0 ? ng : ng * -1.0f;
                 const Vec3 os = hp + side * eps;
@@ -535,7 +492,7 @@ RawResult traceRawKernel(const render::Scene& scene, const render::Camera& camer
                     ++r.culledSun;
                 }
                 const uint64_t h2 = mix64(h ^ 0x9e3779b97f4a7c15ULL);
-                const Vec3 dk = sampleCosine(ng, unit(h2), unit(mix64(h2)));
+                const Vec3 dk = sampleCosine(ng, toUnit(h2), toUnit(mix64(h2)));
                 const Vec3 ok = hp + ng * eps;
                 const float tg =
                     (ground && dk.y < 0 && ok.y > groundY) ? (groundY - ok.y) / dk.y : kInf;
@@ -687,10 +644,10 @@ Forest makeForest(const turtle::SkinnedMesh& mesh, int n) {
         const int gx = i % side, gz = i / side;
         const uint64_t h = mix64(uint64_t(i) + 12345);
         const bool first = i == 0;
-        const float jx = first ? 0 : (unit(h) - 0.5f) * 0.5f * spacing;
-        const float jz = first ? 0 : (unit(mix64(h)) - 0.5f) * 0.5f * spacing;
-        const float a = first ? 0 : unit(mix64(h + 1)) * 2 * kPi;
-        const float sc = first ? 1 : 0.85f + 0.3f * unit(mix64(h + 2));
+        const float jx = first ? 0 : (toUnit(h) - 0.5f) * 0.5f * spacing;
+        const float jz = first ? 0 : (toUnit(mix64(h)) - 0.5f) * 0.5f * spacing;
+        const float a = first ? 0 : toUnit(mix64(h + 1)) * 2 * kPi;
+        const float sc = first ? 1 : 0.85f + 0.3f * toUnit(mix64(h + 2));
         const float tx = -gx * spacing + jx, tz = -gz * spacing + jz;
         // Rotate and scale about the tree's own vertical axis (cx, cz), then move it.
         const float c = std::cos(a) * sc, s = std::sin(a) * sc;
