@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.25)
 project(sylva VERSION 0.1.0 LANGUAGES CXX)
 
 # Sylva: procedural plant growth and animation. One static library per pipeline folder,
-# linked as a chain (lsystem <- turtle <- animate <- render), and the `sylva` program on top.
+# linked as a chain (lsystem <- turtle <- animate, lsystem <- turtle <- render), and the
+# `sylva` program on top.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -53,6 +54,7 @@ find_package(fmt REQUIRED)
 
 add_subdirectory(lsystem)
 add_subdirectory(turtle)
+add_subdirectory(animate)
 add_subdirectory(render)
 
 if(SYLVA_BUILD_STUDIO)

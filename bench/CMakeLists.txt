@@ -31,3 +31,18 @@ if(TARGET sylva_render)
     target_compile_definitions(render_bench PRIVATE
         SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endif()
+
+# animate_bench: keyframe evaluation, forward kinematics, skinning, the per-frame path of the
+# default tree, IK solvers, wind and growth (the motion library's speed targets); run by hand.
+if(TARGET sylva_animate)
+    add_executable(animate_bench
+        animate_bench.cpp
+        animate_bench_tracks.cpp
+        animate_bench_ik.cpp
+        animate_bench_growth.cpp
+    )
+    target_link_libraries(animate_bench PRIVATE sylva_animate sylva_render sylva_turtle
+                          sylva_lsystem benchmark::benchmark TBB::tbb)
+    target_compile_definitions(animate_bench PRIVATE
+        SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+endif()

@@ -360,12 +360,17 @@ lsys::Result<Refinement> buildRefinement(const Cage& cage, int level) {
 }
 
 void applyStencils(const Refinement& r, const Vec3* cagePositions, Vec3* refinedPositions) {
+    applyStencils(r, cagePositions, refinedPositions, 0, r.impl().outToVertex.size());
+}
+
+void applyStencils(const Refinement& r, const Vec3* cagePositions, Vec3* refinedPositions,
+                   size_t begin, size_t end) {
     const Refinement::Impl& m = r.impl();
     const uint32_t* off = m.vertexStencils.offsets.data();
     const uint32_t* idx = m.vertexStencils.indices.data();
     const float* w = m.vertexStencils.weights.data();
-    const size_t n = m.outToVertex.size();
-    for (size_t i = 0; i < n; ++i) {
+    end = std::min(end, m.outToVertex.size());
+    for (size_t i = begin; i < end; ++i) {
         float x = 0, y = 0, z = 0;
         for (uint32_t k = off[i], e = off[i + 1]; k < e; ++k) {
             const Vec3& p = cagePositions[idx[k]];
@@ -379,9 +384,18 @@ void applyStencils(const Refinement& r, const Vec3* cagePositions, Vec3* refined
 }
 
 void refinedNormals(const Refinement& r, const Vec3* refinedPositions, Vec3* normals) {
+    NormalWorkspace work;
+    refinedNormals(r, refinedPositions, normals, work);
+}
+
+void refinedNormals(const Refinement& r, const Vec3* refinedPositions, Vec3* normals,
+                    NormalWorkspace& work) {
     const Refinement::Impl& m = r.impl();
     // Positions per refined vertex: any output vertex of it carries the same position.
-    std::vector<Vec3> pos(m.refinedVertices), acc(m.refinedVertices);
+    std::vector<Vec3>& pos = work.positions;
+    std::vector<Vec3>& acc = work.sums;
+    pos.resize(m.refinedVertices);
+    acc.assign(m.refinedVertices, Vec3{});
     for (size_t o = 0; o < m.outToVertex.size(); ++o) pos[m.outToVertex[o]] = refinedPositions[o];
     const size_t faces = m.faceStart.size() - 1;
     for (size_t f = 0; f < faces; ++f) {

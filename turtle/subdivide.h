@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "lsystem/diagnostic.h"
 #include "turtle/plant.h"
@@ -79,9 +80,24 @@ SkinnedMesh refine(const Cage& cage, const Refinement& r);
 /// mesh. Single-threaded; no allocation.
 void applyStencils(const Refinement& r, const Vec3* cagePositions, Vec3* refinedPositions);
 
+/// The refined positions [begin, end) only (a slice of applyStencils' output, for callers that
+/// split the work across threads); no allocation.
+void applyStencils(const Refinement& r, const Vec3* cagePositions, Vec3* refinedPositions,
+                   size_t begin, size_t end);
+
+/// Scratch arrays for refinedNormals, kept by a caller that recomputes normals every frame.
+struct NormalWorkspace {
+    std::vector<Vec3> positions;  ///< one per refined vertex (seam copies merged)
+    std::vector<Vec3> sums;       ///< summed face normals per refined vertex
+};
+
 /// Smooth unit normals of a refined mesh whose positions were (re)computed by applyStencils:
 /// area-weighted face normals summed over the refined vertex (across the UV seam too).
 /// `normals` receives r.refinedVertexCount() normals.
 void refinedNormals(const Refinement& r, const Vec3* refinedPositions, Vec3* normals);
+
+/// The same with the caller's scratch arrays: no allocation once they have their size.
+void refinedNormals(const Refinement& r, const Vec3* refinedPositions, Vec3* normals,
+                    NormalWorkspace& work);
 
 }  // namespace sylva::turtle

@@ -1,0 +1,45 @@
+#include "animate/pose.h"
+
+namespace sylva::animate {
+
+void Pose::setIdentity(size_t bones) {
+    rotation.assign(bones, glm::quat(1, 0, 0, 0));
+    translation.assign(bones, glm::vec3(0));
+    scale.assign(bones, 1.0f);
+}
+
+void worldTransforms(const Rig& rig, const Pose& pose, std::span<Similarity> world) {
+    const size_t n = rig.size();
+    const int32_t* parent = rig.parent.data();
+    const Similarity* rest = rig.restLocal.data();
+    const glm::quat* rotation = pose.rotation.data();
+    const glm::vec3* translation = pose.translation.data();
+    const float* scale = pose.scale.data();
+    Similarity* out = world.data();
+    for (size_t b = 0; b < n; ++b) {
+        const Similarity local =
+            compose(rest[b], Similarity{rotation[b], translation[b], scale[b]});
+        const int32_t p = parent[b];
+        out[b] = p < 0 ? local : compose(out[p], local);
+    }
+}
+
+void skinTransforms(const Rig& rig, std::span<const Similarity> world,
+                    std::span<Similarity> skin) {
+    for (size_t b = 0; b < rig.size(); ++b)
+        skin[b] = compose(world[b], inverse(rig.restWorld[b]));
+}
+
+void skinMatrices(const Rig& rig, std::span<const Similarity> world, std::span<Affine> skin) {
+    for (size_t b = 0; b < rig.size(); ++b)
+        skin[b] = toAffine(compose(world[b], inverse(rig.restWorld[b])));
+}
+
+Similarity worldTransformOf(const Rig& rig, const Pose& pose, size_t bone) {
+    Similarity w = compose(rig.restLocal[bone], pose.local(bone));
+    for (int32_t p = rig.parent[bone]; p >= 0; p = rig.parent[size_t(p)])
+        w = compose(compose(rig.restLocal[size_t(p)], pose.local(size_t(p))), w);
+    return w;
+}
+
+}  // namespace sylva::animate

@@ -1,0 +1,1 @@
+// Placeholder: the benchmarks of animate/ (ik) come with it.

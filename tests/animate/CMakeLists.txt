@@ -1,0 +1,16 @@
+# One line per test source.
+add_executable(animate_tests
+    rig_test.cpp
+    pose_test.cpp
+    skin_test.cpp
+    rotation_test.cpp
+    track_test.cpp
+    ik_test.cpp
+    wind_test.cpp
+    growth_test.cpp
+)
+target_link_libraries(animate_tests PRIVATE sylva_animate sylva_turtle sylva_lsystem
+                      GTest::gtest_main)
+target_compile_definitions(animate_tests PRIVATE
+    SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
+gtest_discover_tests(animate_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS animate)

@@ -1,0 +1,1 @@
+// Placeholder: the tests of animate/rig come with it.

@@ -1,0 +1,1 @@
+// Placeholder: the tests of animate/skin come with it.
