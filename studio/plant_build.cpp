@@ -119,11 +119,16 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
         lap("refinement");
         built.mesh = turtle::refine(cage, *r.value);
         lap("refine");
+        if (o.keepSkin) built.refinement = std::move(*r.value);
     }
     built.organTriangleStart = built.mesh.triangleCount();
     turtle::appendMesh(built.mesh, organs);
     built.cageVertices = cage.vertexCount();
     built.cageFaces = cage.faceCount();
+    if (o.keepSkin) {
+        built.cage = std::move(cage);
+        built.organs = std::move(organs);
+    }
     built.plant = std::move(*plant.value);
     return PlantBuild{std::move(built), kExitOk};
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "turtle/plant.h"
+#include "turtle/subdivide.h"
 
 namespace sylva::studio {
 
@@ -32,6 +33,10 @@ struct PlantRequest {
     /// Run after interpretation, before the expensive stages: a status other than kExitOk
     /// stops the build with it (the check prints its own message). May be empty.
     std::function<int(const turtle::Plant&)> checkPlant;
+    /// Keep what posing the mesh needs (the cage, its refinement, the rest organ mesh) in the
+    /// BuiltPlant, for animation; off for a still, whose refinement is freed as soon as the
+    /// mesh is refined.
+    bool keepSkin = false;
 };
 
 /// A built plant: the skeleton and organs, and the one mesh of tubes then organs.
@@ -41,6 +46,11 @@ struct BuiltPlant {
     size_t organTriangleStart = 0;  ///< the first organ triangle of `mesh`
     size_t cageVertices = 0;        ///< vertices of the tube cage before refinement
     size_t cageFaces = 0;           ///< faces of the tube cage
+    /// With PlantRequest::keepSkin: the tube cage, its refinement (empty without tubes) and
+    /// the rest organ mesh, which animate::posePlant reads to pose `mesh` frame after frame.
+    turtle::Cage cage;
+    std::optional<turtle::Refinement> refinement;
+    turtle::SkinnedMesh organs;
 };
 
 /// The outcome of buildPlant: the plant, or the exit status to stop with.
