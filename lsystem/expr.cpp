@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cstring>
 
+#include "lsystem/limits.h"
 #include "lsystem/vm.h"
 
 namespace sylva::lsys {
@@ -39,9 +40,7 @@ const BuiltinInfo* findBuiltin(std::string_view name) {
     return nullptr;
 }
 
-bool isIdentStart(char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
-}
+bool isIdentStart(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
 bool isIdentChar(char c) { return isIdentStart(c) || (c >= '0' && c <= '9'); }
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
 
@@ -55,7 +54,7 @@ struct Token {
 };
 
 class Lexer {
-public:
+  public:
     explicit Lexer(Span span) : span_(span), pos_(span.begin) { advance(); }
 
     const Token& peek() const { return tok_; }
@@ -65,9 +64,7 @@ public:
         return t;
     }
     bool is(std::string_view p) const { return tok_.kind == TokKind::Punct && tok_.text == p; }
-    bool isIdent(std::string_view p) const {
-        return tok_.kind == TokKind::Ident && tok_.text == p;
-    }
+    bool isIdent(std::string_view p) const { return tok_.kind == TokKind::Ident && tok_.text == p; }
     /// Looks one token past the current one without consuming (for `name =` versus `name ==`).
     Token peekSecond() const {
         Lexer copy = *this;
@@ -75,11 +72,11 @@ public:
         return copy.tok_;
     }
 
-private:
+  private:
     void advance() {
         const std::string& s = span_.src->text;
-        while (pos_ < span_.end && (s[pos_] == ' ' || s[pos_] == '\t' || s[pos_] == '\n' ||
-                                    s[pos_] == '\r'))
+        while (pos_ < span_.end &&
+               (s[pos_] == ' ' || s[pos_] == '\t' || s[pos_] == '\n' || s[pos_] == '\r'))
             ++pos_;
         tok_ = Token{};
         tok_.pos = pos_;
@@ -157,12 +154,34 @@ private:
 
 /// Recursive-descent parser that emits bytecode as it goes (one pass, no tree).
 class CodeGen {
-public:
+  public:
     CodeGen(Program& program, DiagnosticSink& sink, Span span, Scope& scope)
         : prog_(program), sink_(sink), span_(span), scope_(scope), lex_(span) {}
 
     bool failed() const { return failed_; }
     uint32_t maxDepth() const { return maxDepth_; }
+
+    /// Counts one level of recursion (a sub-expression, an operand of a prefix operator or
+    /// '^', a branch of '?:', a statement inside a block) for as long as it lives. Past
+    /// kMaxNesting it reports the limit at the current token instead of recursing further, so
+    /// that hostile input cannot overflow the stack.
+    class Nesting {
+      public:
+        explicit Nesting(CodeGen& gen) : gen_(gen) {
+            if (++gen_.nesting_ > kMaxNesting && !gen_.failed_)
+                gen_.error(gen_.lex_.peek().pos,
+                           fmt::format("expressions and blocks nested more than {} levels deep "
+                                       "(the nesting limit)",
+                                       kMaxNesting));
+        }
+        ~Nesting() { --gen_.nesting_; }
+        Nesting(const Nesting&) = delete;
+        Nesting& operator=(const Nesting&) = delete;
+        bool ok() const { return !gen_.failed_; }
+
+      private:
+        CodeGen& gen_;
+    };
     Lexer& lexer() { return lex_; }
 
     void error(size_t pos, std::string msg) {
@@ -181,7 +200,9 @@ public:
         switch (op) {
             case Op::Const:
             case Op::Load:
-            case Op::LoadGlobal: push(1); break;
+            case Op::LoadGlobal:
+                push(1);
+                break;
             case Op::Store:
             case Op::StoreGlobal:
             case Op::Pop:
@@ -197,16 +218,21 @@ public:
             case Op::Gt:
             case Op::Ge:
             case Op::Eq:
-            case Op::Ne: depth_ -= 1; break;
-            case Op::Call: depth_ -= static_cast<int>(argc) - 1; push(0); break;
-            default: break;
+            case Op::Ne:
+                depth_ -= 1;
+                break;
+            case Op::Call:
+                depth_ -= static_cast<int>(argc) - 1;
+                push(0);
+                break;
+            default:
+                break;
         }
         return prog_.code.size() - 1;
     }
     void emitConst(double v, size_t pos) {
-        auto it = std::find_if(prog_.consts.begin(), prog_.consts.end(), [&](double c) {
-            return std::memcmp(&c, &v, sizeof v) == 0;
-        });
+        auto it = std::find_if(prog_.consts.begin(), prog_.consts.end(),
+                               [&](double c) { return std::memcmp(&c, &v, sizeof v) == 0; });
         size_t k = static_cast<size_t>(it - prog_.consts.begin());
         if (it == prog_.consts.end()) prog_.consts.push_back(v);
         emit(Op::Const, static_cast<int32_t>(k), 0, pos);
@@ -218,7 +244,9 @@ public:
 
     void ternary() {
         orExpr();
-        if (lex_.is("?")) {
+        if (lex_.is("?") && !failed_) {
+            Nesting nest(*this);
+            if (!nest.ok()) return;
             size_t qpos = lex_.next().pos;
             size_t jf = emit(Op::JumpIfFalse, 0, 0, qpos);
             int d = depth_;
@@ -238,7 +266,7 @@ public:
 
     void orExpr() {
         andExpr();
-        while (lex_.is("||")) {
+        while (lex_.is("||") && !failed_) {
             size_t pos = lex_.next().pos;
             size_t jf = emit(Op::JumpIfFalse, 0, 0, pos);
             emitConst(1.0, pos);
@@ -253,7 +281,7 @@ public:
 
     void andExpr() {
         equality();
-        while (lex_.is("&&")) {
+        while (lex_.is("&&") && !failed_) {
             size_t pos = lex_.next().pos;
             size_t jf = emit(Op::JumpIfFalse, 0, 0, pos);
             equality();
@@ -275,7 +303,7 @@ public:
     template <size_t N>
     void binaryLevel(const BinaryOp (&ops)[N], void (CodeGen::*next)()) {
         (this->*next)();
-        for (;;) {
+        while (!failed_) {
             const BinaryOp* hit = nullptr;
             for (const BinaryOp& b : ops)
                 if (lex_.is(b.token)) {
@@ -313,6 +341,8 @@ public:
     // unary := ('-' | '+' | '!') unary | power. Unary minus binds looser than '^' on its
     // left: -2^2 = -(2^2) = -4, as in mathematics and cpfg.
     void unary() {
+        Nesting nest(*this);
+        if (!nest.ok()) return;
         if (lex_.is("-")) {
             size_t p = lex_.next().pos;
             unary();
@@ -376,8 +406,9 @@ public:
                 error(t.pos, fmt::format("expected a value, found '{}'", t.text));
                 return;
             case TokKind::String:
-                error(t.pos, "string values are only allowed in printf-like calls, which "
-                             "Sylva does not support yet");
+                error(t.pos,
+                      "string values are only allowed in printf-like calls, which "
+                      "Sylva does not support yet");
                 return;
             case TokKind::End:
                 error(t.pos, "expected a value, found the end of the expression");
@@ -435,8 +466,7 @@ public:
         if (scope_.globals != nullptr && scope_.kind != Scope::Kind::Constant) {
             auto g = std::find(scope_.globals->begin(), scope_.globals->end(), name);
             if (g != scope_.globals->end()) {
-                emit(Op::LoadGlobal, static_cast<int32_t>(g - scope_.globals->begin()), 0,
-                     id.pos);
+                emit(Op::LoadGlobal, static_cast<int32_t>(g - scope_.globals->begin()), 0, id.pos);
                 return;
             }
         }
@@ -464,8 +494,8 @@ public:
 
     void bracedBlock(const char* what) {
         if (!lex_.is("{")) {
-            error(lex_.peek().pos, fmt::format("expected '{{' after {} (braces are required)",
-                                               what));
+            error(lex_.peek().pos,
+                  fmt::format("expected '{{' after {} (braces are required)", what));
             return;
         }
         lex_.next();
@@ -489,6 +519,8 @@ public:
     }
 
     void statement() {
+        Nesting nest(*this);
+        if (!nest.ok()) return;
         const Token& t = lex_.peek();
         if (t.kind == TokKind::Punct && t.text == ";") {
             lex_.next();
@@ -581,15 +613,13 @@ public:
             auto g = std::find(scope_.globals->begin(), scope_.globals->end(), name);
             if (g != scope_.globals->end()) {
                 scope_.assignsGlobals = true;
-                emit(Op::StoreGlobal, static_cast<int32_t>(g - scope_.globals->begin()), 0,
-                     id.pos);
+                emit(Op::StoreGlobal, static_cast<int32_t>(g - scope_.globals->begin()), 0, id.pos);
                 return;
             }
             if (scope_.kind == Scope::Kind::Control) {
                 scope_.globals->push_back(name);
                 scope_.assignsGlobals = true;
-                emit(Op::StoreGlobal, static_cast<int32_t>(scope_.globals->size() - 1), 0,
-                     id.pos);
+                emit(Op::StoreGlobal, static_cast<int32_t>(scope_.globals->size() - 1), 0, id.pos);
                 return;
             }
         }
@@ -601,7 +631,7 @@ public:
         error(id.pos, fmt::format("cannot assign to '{}' here", name));
     }
 
-private:
+  private:
     void push(int n) {
         depth_ += n;
         maxDepth_ = std::max<uint32_t>(maxDepth_, static_cast<uint32_t>(std::max(depth_, 0)));
@@ -615,6 +645,7 @@ private:
     bool failed_ = false;
     int depth_ = 0;
     uint32_t maxDepth_ = 0;
+    uint32_t nesting_ = 0;  // levels of recursion now open (see Nesting)
 };
 
 constexpr uint32_t kMaxStack = 250;
@@ -622,8 +653,7 @@ constexpr uint32_t kMaxStack = 250;
 bool isConstantCode(const Program& p, size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
         Op op = p.code[i].op;
-        if (op == Op::Load || op == Op::LoadGlobal || op == Op::Store ||
-            op == Op::StoreGlobal)
+        if (op == Op::Load || op == Op::LoadGlobal || op == Op::Store || op == Op::StoreGlobal)
             return false;
         if (op == Op::Call) {
             auto f = static_cast<Builtin>(p.code[i].arg);
@@ -648,8 +678,7 @@ Compiled Compiler::expression(Span span, Scope& scope) {
             if (rest.kind == TokKind::Punct && rest.text == ")")
                 gen.error(rest.pos, "unmatched ')'");
             else
-                gen.error(rest.pos, fmt::format("unexpected '{}' after the expression",
-                                                rest.text));
+                gen.error(rest.pos, fmt::format("unexpected '{}' after the expression", rest.text));
         }
     }
     if (!gen.failed() && gen.maxDepth() > kMaxStack)

@@ -6,6 +6,7 @@ add_executable(lsystem_tests
     derive_test.cpp
     text_test.cpp
     regression_test.cpp
+    limits_test.cpp
 )
 target_link_libraries(lsystem_tests PRIVATE sylva_lsystem GTest::gtest_main)
 target_compile_definitions(lsystem_tests PRIVATE
