@@ -7,19 +7,20 @@
 ///  - right-handed rotations acting on column vectors: R v; a positive angle about +Z takes +X
 ///    toward +Y;
 ///  - GLM quaternions are stored (x, y, z, w) but constructed glm::quat(w, x, y, z); a unit
-///    quaternion q rotates v as q v q*; q and -q are the same rotation, and the functions here
-///    that return a quaternion from a matrix or an angle return the one with w >= 0;
+///    quaternion q rotates v as q v q*; q and -q are the same rotation, and the conversions
+///    from a matrix, the shortest arc and the swing-twist parts return the one with w >= 0;
 ///  - composition: a * b (and compose(a, b)) applies b first, then a, like the matrices A B.
 
+#include <cmath>
 #include <cstdint>
-#include <optional>
-#include <string_view>
-
 #include <glm/ext/quaternion_double.hpp>
 #include <glm/ext/quaternion_float.hpp>
+#include <glm/ext/quaternion_geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
+#include <optional>
+#include <string_view>
 
 namespace sylva::animate {
 
@@ -39,7 +40,7 @@ std::string_view eulerOrderName(EulerOrder order);
 glm::dmat3 eulerToMatrix(glm::dvec3 angles, EulerOrder order);
 
 /// The Euler angles of a rotation matrix: the middle angle in [-pi/2, pi/2], the outer ones in
-/// (-pi, pi]. At gimbal lock (|cos(middle)| < 1e-9, the first and last axes aligned) only their
+/// (-pi, pi]. At gimbal lock (|cos(middle)| < 1e-12, the first and last axes aligned) only their
 /// sum or difference is defined: the last angle is then 0 and the first carries the rotation.
 /// eulerToMatrix of the result reproduces the matrix at every angle, lock included.
 glm::dvec3 matrixToEuler(const glm::dmat3& m, EulerOrder order);
@@ -98,6 +99,25 @@ glm::quat compose(const glm::quat& a, const glm::quat& b);
 double angleBetween(const glm::dquat& a, const glm::dquat& b);
 /// The rotation angle between two unit quaternions, in float.
 float angleBetween(const glm::quat& a, const glm::quat& b);
+
+/// A slerp with its arc precomputed, for evaluating one arc at many u (the tracks' segments):
+///   slerp(a, b; u) = (sin((1 - u) phi) a + sin(u phi) b) / sin(phi)   (Shoemake 1985),
+/// b taken on a's hemisphere (the shorter arc) and phi = 2 atan2(|a - b|, |a + b|), the arc
+/// angle on the unit sphere of R^4 (half the rotation angle between them).
+struct SlerpArc {
+    glm::quat a{1, 0, 0, 0};  ///< start (u = 0)
+    glm::quat b{1, 0, 0, 0};  ///< end (u = 1), on a's hemisphere
+    float angle = 0;          ///< phi, in [0, pi/2]
+    float invSin = 0;         ///< 1 / sin(phi); 0 when phi < 1e-6 (then a normalised lerp)
+
+    /// The arc from a to b, the shorter way.
+    static SlerpArc between(const glm::quat& a, const glm::quat& b);
+    /// The point at u of the arc.
+    glm::quat at(float u) const {
+        if (invSin == 0) return glm::normalize(a * (1 - u) + b * u);
+        return a * (std::sin((1 - u) * angle) * invSin) + b * (std::sin(u * angle) * invSin);
+    }
+};
 
 /// Spherical linear interpolation along the shorter arc: at u = 0 a, at u = 1 b (or -b), at
 /// constant angular velocity in u. The arc angle comes from atan2 (not acos, which GLM's slerp
