@@ -1,1 +1,546 @@
-// Placeholder: filled by the change that brings ik (see animate/CMakeLists.txt).
+#include "animate/ik.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sylva::animate {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+const glm::vec3 kBoneAxis(0, 1, 0);
+
+// The smallest rotation taking unit vector u to unit vector v (half-angle construction: the
+// quaternion (1 + u.v, u x v) normalised). Opposite vectors turn by pi about an axis normal to u.
+glm::quat rotationBetweenUnit(glm::vec3 u, glm::vec3 v) {
+    const float d = glm::dot(u, v);
+    if (d < -0.999999f) {
+        glm::vec3 axis =
+            glm::cross(u, std::abs(u.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0));
+        axis = glm::normalize(axis);
+        return {0, axis.x, axis.y, axis.z};
+    }
+    const glm::vec3 c = glm::cross(u, v);
+    return glm::normalize(glm::quat(1 + d, c.x, c.y, c.z));
+}
+
+// exp of a rotation vector: the turn by |w| about w / |w|.
+glm::quat rotationFromVector(glm::vec3 w) {
+    const float angle = glm::length(w);
+    if (angle < 1e-8f) return glm::normalize(glm::quat(1, 0.5f * w.x, 0.5f * w.y, 0.5f * w.z));
+    const float s = std::sin(0.5f * angle) / angle;
+    return {std::cos(0.5f * angle), s * w.x, s * w.y, s * w.z};
+}
+
+// q^m for m in [0, 1]: the same axis, m times the angle (slerp from the identity).
+glm::quat scaleRotation(glm::quat q, float m) {
+    if (m >= 1) return q;
+    if (q.w < 0) q = -q;
+    const glm::vec3 v(q.x, q.y, q.z);
+    const float s = glm::length(v);
+    if (s < 1e-9f) return glm::quat(1, 0, 0, 0);
+    const float half = m * std::atan2(s, q.w);
+    const float k = std::sin(half) / s;
+    return {std::cos(half), k * v.x, k * v.y, k * v.z};
+}
+
+// Angle between two unit vectors, accurate near 0 and pi (atan2 of the sine and the cosine).
+float angleBetween(glm::vec3 a, glm::vec3 b) {
+    return std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));
+}
+
+// The chain being solved: the workspace arrays plus what stays fixed during a solve. Joint k
+// turns about its base position[k]; with the rotation F_k = world[k-1] * frame[k] of the
+// parent's frame at that joint, world[k] = F_k * local[k] and
+// position[k+1] = position[k] + scale[k] * world[k] * offset[k].
+struct Chain {
+    IkWorkspace& w;
+    size_t n = 0;                // bones
+    size_t active = 0;           // bones that carry the effector: n, or n - 1 with an aim
+    glm::quat base{1, 0, 0, 0};  // world rotation of the first bone's parent
+    glm::vec3 target{0, 0, 0};   // what position[active] reaches for
+    glm::vec3 goal{0, 0, 0};     // the tip's target
+    glm::vec3 aim{0, 0, 0};      // unit aim, when `aimed`
+    bool aimed = false;
+
+    glm::quat parentWorld(size_t k) const { return k == 0 ? base : w.world[k - 1]; }
+    glm::quat jointFrame(size_t k) const { return parentWorld(k) * w.frame[k]; }
+
+    // Forward kinematics from joint `from` to the tip.
+    void forward(size_t from) {
+        for (size_t k = from; k < n; ++k) {
+            w.world[k] = jointFrame(k) * w.local[k];
+            w.position[k + 1] = w.position[k] + w.scale[k] * (w.world[k] * w.offset[k]);
+        }
+    }
+
+    // Sets joint k to local rotation q (clamped to its limits) and returns the world turn that
+    // took the old world[k] to the new one, so the caller can carry points downstream along.
+    // world[k] and the positions beyond k are not updated.
+    glm::quat setJoint(size_t k, glm::quat q) {
+        const glm::quat frameK = jointFrame(k);
+        const glm::quat clamped = clampToLimits(glm::normalize(q), w.limits[k]);
+        const glm::quat turn = frameK * clamped * glm::conjugate(w.world[k]);
+        w.local[k] = clamped;
+        return turn;
+    }
+
+    // Turns joint k by the world rotation r (clamped to the limits).
+    glm::quat turnJoint(size_t k, glm::quat r) {
+        return setJoint(k, glm::conjugate(jointFrame(k)) * r * w.world[k]);
+    }
+
+    // With an aim: the last bone turned (the smallest turn, keeping its twist) to point along
+    // the aim, within its limits.
+    void aimLast() {
+        if (!aimed) return;
+        const size_t k = n - 1;
+        const glm::quat frameK = jointFrame(k);
+        const glm::vec3 want = glm::conjugate(frameK) * aim;
+        const glm::vec3 have = w.local[k] * kBoneAxis;
+        w.local[k] = clampToLimits(
+            glm::normalize(rotationBetweenUnit(glm::normalize(have), want) * w.local[k]),
+            w.limits[k]);
+        forward(k);
+    }
+
+    float effectorError() const { return glm::length(w.position[active] - target); }
+    float tipError() const { return glm::length(w.position[n] - goal); }
+    float aimError() const {
+        return aimed ? angleBetween(glm::normalize(w.world[n - 1] * kBoneAxis), aim) : 0.0f;
+    }
+    float reach() const {
+        float r = 0;
+        for (size_t k = 0; k < active; ++k) r += w.length[k];
+        return r;
+    }
+};
+
+template <class T>
+void fit(std::vector<T>& v, size_t n) {
+    if (v.size() < n) v.resize(n);
+}
+
+// Validates the chain and loads it into the workspace. False (and nothing read) when invalid.
+bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
+          const IkOptions& options, Chain& c) {
+    const size_t n = chain.size();
+    if (n == 0 || pose.size() != rig.size() || pose.translation.size() != rig.size() ||
+        pose.scale.size() != rig.size())
+        return false;
+    for (size_t k = 0; k < n; ++k) {
+        if (chain[k] >= rig.size()) return false;
+        if (k > 0 && rig.parent[chain[k]] != int32_t(chain[k - 1])) return false;
+    }
+    IkWorkspace& w = c.w;
+    fit(w.local, n);
+    fit(w.frame, n);
+    fit(w.world, n);
+    fit(w.offset, n);
+    fit(w.scale, n);
+    fit(w.position, n + 1);
+    fit(w.scratch, n + 1);
+    fit(w.gradient, n);
+    fit(w.saved, n);
+    fit(w.mobility, n);
+    fit(w.limits, n);
+    fit(w.length, n);
+    fit(w.childAxis, n);
+    c.n = n;
+
+    const int32_t parent = rig.parent[chain[0]];
+    const Similarity parentWorld =
+        parent >= 0 ? worldTransformOf(rig, pose, size_t(parent)) : Similarity{};
+    c.base = parentWorld.rotation;
+    float minStiffness = 1;
+    for (size_t k = 0; k < n; ++k) minStiffness = std::min(minStiffness, rig.stiffness[chain[k]]);
+    for (size_t k = 0; k < n; ++k) {
+        const uint32_t b = chain[k];
+        const Similarity& rest = rig.restLocal[b];
+        w.frame[k] = rest.rotation;
+        w.local[k] = glm::normalize(pose.rotation[b]);
+        w.scale[k] = (k == 0 ? parentWorld.scale : w.scale[k - 1]) * rest.scale * pose.scale[b];
+        const glm::vec3 base = apply(rest, pose.translation[b]);
+        if (k == 0)
+            w.position[0] = apply(parentWorld, base);
+        else
+            w.offset[k - 1] = base;
+        w.limits[k] = rig.limits[b];
+        const float stiffness = rig.stiffness[b];
+        w.mobility[k] = stiffness > 0 && options.stiffnessExponent != 0
+                            ? std::pow(minStiffness / stiffness, options.stiffnessExponent)
+                            : 1.0f;
+    }
+    w.offset[n - 1] = glm::vec3(0, rig.length[chain[n - 1]], 0);
+    for (size_t k = 0; k + 1 < n; ++k) w.childAxis[k] = w.frame[k + 1] * kBoneAxis;
+    w.childAxis[n - 1] = kBoneAxis;
+    for (size_t k = 0; k < n; ++k) w.length[k] = w.scale[k] * glm::length(w.offset[k]);
+    return true;
+}
+
+// The loop every solver shares: `step` does one iteration (leaving forward kinematics
+// current) and returns true when the solve is over regardless of the error (FABRIK's
+// unreachable target); the aim is applied after each step.
+template <class Step>
+IkResult iterate(Chain& c, const IkOptions& options, IkResult result, Step&& step) {
+    c.forward(0);
+    c.aimLast();
+    auto done = [&](float error, float aimError) {
+        return error <= options.tolerance && (!c.aimed || aimError <= options.aimTolerance);
+    };
+    result.error = c.tipError();
+    result.aimError = c.aimError();
+    result.iterations = 0;
+    if (done(result.error, result.aimError)) {
+        result.status = IkStatus::Reached;
+        return result;
+    }
+    // Progress is judged on the tip error plus the aim error as an arc at the last bone's tip.
+    const float aimArm = c.w.length[c.n - 1];
+    float previous = result.error + aimArm * result.aimError;
+    int stalled = 0;
+    for (int it = 1; it <= options.maxIterations; ++it) {
+        const bool final = step();
+        c.aimLast();
+        result.iterations = it;
+        result.error = c.tipError();
+        result.aimError = c.aimError();
+        if (done(result.error, result.aimError)) {
+            result.status = IkStatus::Reached;
+            return result;
+        }
+        const float total = result.error + aimArm * result.aimError;
+        stalled = previous - total < options.stallRatio * previous ? stalled + 1 : 0;
+        previous = std::min(previous, total);
+        if (final || stalled >= options.stallIterations) {
+            result.status = IkStatus::Stalled;
+            return result;
+        }
+    }
+    result.status = IkStatus::IterationCap;
+    return result;
+}
+
+// Turns every active joint k by the world rotation vector scratch[k], all at once (each about
+// its own base, the frames of the last forward pass), scaled down together when the largest
+// exceeds maxStep so the direction of the step is kept; then forward kinematics.
+void applyTurns(Chain& c, float maxStep) {
+    float largest = 0;
+    for (size_t k = 0; k < c.active; ++k) largest = std::max(largest, glm::length(c.w.scratch[k]));
+    const float shrink = largest > maxStep ? maxStep / largest : 1.0f;
+    for (size_t k = 0; k < c.active; ++k)
+        c.turnJoint(k, rotationFromVector(shrink * c.w.scratch[k]));
+    c.forward(0);
+}
+
+// Cyclic coordinate descent (Wang & Chen 1991): from the joint nearest the tip to the root,
+// each joint turns by the smallest rotation that puts the effector on the line from the joint
+// to the target, scaled by its mobility and clamped to its limits; the effector is carried
+// along with the actual (clamped) turn.
+bool stepCcd(Chain& c) {
+    glm::vec3 effector = c.w.position[c.active];
+    for (size_t k = c.active; k-- > 0;) {
+        const glm::vec3 pivot = c.w.position[k];
+        const glm::vec3 toEffector = effector - pivot;
+        const glm::vec3 toTarget = c.target - pivot;
+        const float a = glm::length(toEffector), b = glm::length(toTarget);
+        if (a < 1e-9f || b < 1e-9f) continue;
+        const glm::quat r =
+            scaleRotation(rotationBetweenUnit(toEffector / a, toTarget / b), c.w.mobility[k]);
+        effector = pivot + c.turnJoint(k, r) * toEffector;
+    }
+    c.forward(0);
+    return false;
+}
+
+// Jacobian transpose (Buss 2004, section 5). A ball joint at p has three columns, one per world
+// axis a: the effector moves along cross(a, e - p) per radian, so the transpose's step for that
+// axis is dot(cross(a, e - p), t - e) and the three together give the rotation vector
+// (e - p) x (t - e). Weighted by mobility: dtheta_k = alpha m_k (e - p_k) x (t - e), with
+// alpha = <d, J W J^T d> / |J W J^T d|^2 (d = t - e), the step that best reduces the error
+// along J W J^T d to first order.
+bool stepJacobianTranspose(Chain& c, float maxStep) {
+    const glm::vec3 effector = c.w.position[c.active];
+    const glm::vec3 d = c.target - effector;
+    glm::vec3 moved(0);  // J W J^T d
+    for (size_t k = 0; k < c.active; ++k) {
+        const glm::vec3 arm = effector - c.w.position[k];
+        c.w.scratch[k] = c.w.mobility[k] * glm::cross(arm, d);
+        moved += glm::cross(c.w.scratch[k], arm);
+    }
+    const float denom = glm::dot(moved, moved);
+    if (denom < 1e-30f) return false;
+    const float alpha = glm::dot(d, moved) / denom;
+    for (size_t k = 0; k < c.active; ++k) c.w.scratch[k] *= alpha;
+    applyTurns(c, maxStep);
+    return false;
+}
+
+// Damped least squares (Buss 2004, section 6; Wampler 1986; Nakamura & Hanafusa 1986),
+// weighted by mobility: dtheta = W J^T (J W J^T + lambda^2 I)^-1 d. With the joint's block
+// J_k x = x cross r_k (r_k = e - p_k), J_k J_k^T = |r|^2 I - r r^T, so the 3x3 system is summed
+// over the joints and solved directly; dtheta_k = m_k r_k x y.
+bool stepDampedLeastSquares(Chain& c, float lambda, float maxStep) {
+    const glm::vec3 effector = c.w.position[c.active];
+    const glm::vec3 d = c.target - effector;
+    float xx = 0, yy = 0, zz = 0, xy = 0, xz = 0, yz = 0;
+    for (size_t k = 0; k < c.active; ++k) {
+        const glm::vec3 r = effector - c.w.position[k];
+        const float m = c.w.mobility[k];
+        const float rr = glm::dot(r, r);
+        xx += m * (rr - r.x * r.x);
+        yy += m * (rr - r.y * r.y);
+        zz += m * (rr - r.z * r.z);
+        xy -= m * r.x * r.y;
+        xz -= m * r.x * r.z;
+        yz -= m * r.y * r.z;
+    }
+    const float l2 = lambda * lambda;
+    xx += l2;
+    yy += l2;
+    zz += l2;
+    // Symmetric positive definite 3x3: solve by the adjugate.
+    const float c00 = yy * zz - yz * yz, c01 = xz * yz - xy * zz, c02 = xy * yz - xz * yy;
+    const float c11 = xx * zz - xz * xz, c12 = xy * xz - xx * yz, c22 = xx * yy - xy * xy;
+    const float det = xx * c00 + xy * c01 + xz * c02;
+    if (!(det > 0)) return false;
+    const glm::vec3 y =
+        glm::vec3(c00 * d.x + c01 * d.y + c02 * d.z, c01 * d.x + c11 * d.y + c12 * d.z,
+                  c02 * d.x + c12 * d.y + c22 * d.z) /
+        det;
+    for (size_t k = 0; k < c.active; ++k) {
+        const glm::vec3 r = effector - c.w.position[k];
+        c.w.scratch[k] = c.w.mobility[k] * glm::cross(r, y);
+    }
+    applyTurns(c, maxStep);
+    return false;
+}
+
+// Turns joint k (its parent's world rotation current) so that its bone's offset points along
+// `direction` (unit), by the smallest turn scaled by `mobility`, within limits; then updates
+// world[k] and position[k + 1].
+void pointJoint(Chain& c, size_t k, glm::vec3 direction, float mobility) {
+    IkWorkspace& w = c.w;
+    const glm::quat frameK = c.jointFrame(k);
+    const glm::quat current = frameK * w.local[k];
+    if (w.length[k] > 0) {
+        const glm::vec3 have = glm::normalize(current * w.offset[k]);
+        const glm::quat r = scaleRotation(rotationBetweenUnit(have, direction), mobility);
+        w.local[k] =
+            clampToLimits(glm::normalize(glm::conjugate(frameK) * r * current), w.limits[k]);
+    }
+    w.world[k] = frameK * w.local[k];
+    w.position[k + 1] = w.position[k] + w.scale[k] * (w.world[k] * w.offset[k]);
+}
+
+// FABRIK (Aristidou & Lasenby 2011). Backward: the effector is put on the target and each
+// joint, from the tip down, on the line to its old position at its bone's length from the one
+// after it. Forward: from the fixed base up, each bone is turned toward the joint the backward
+// pass placed after it: the smallest turn, scaled by the bone's mobility and clamped to its
+// limits, so the forward pass is forward kinematics and the chain stays a chain of rotations.
+// An unreachable target (farther than the chain's length) points every bone at it in one pass,
+// as in the paper.
+bool stepFabrik(Chain& c, bool reachable) {
+    IkWorkspace& w = c.w;
+    if (!reachable) {
+        const glm::vec3 direction = glm::normalize(c.target - w.position[0]);
+        for (size_t k = 0; k < c.active; ++k) pointJoint(c, k, direction, 1.0f);
+        c.forward(c.active);
+        return true;
+    }
+    glm::vec3* placed = w.scratch.data();
+    placed[c.active] = c.target;
+    for (size_t k = c.active; k-- > 0;) {
+        const glm::vec3 back = w.position[k] - placed[k + 1];
+        const float len = glm::length(back);
+        if (!(len > 1e-12f) || !(w.length[k] > 0)) {
+            placed[k] = w.position[k];
+            continue;
+        }
+        glm::vec3 direction = -back / len;  // bone k, from its base toward joint k + 1
+        // The backward pass honours the swing limit of joint k + 1 (Aristidou & Lasenby 2011,
+        // section 4.1, in the simple form of a cone): the bone after joint k + 1 may leave the
+        // cone's axis, which is bone k's rest direction for its child carried along with bone
+        // k, by at most that joint's swing. When it would, bone k is turned toward it instead.
+        if (k + 1 < c.active && w.limits[k + 1].swing < kPi && w.length[k + 1] > 0) {
+            const glm::vec3 next = glm::normalize(placed[k + 2] - placed[k + 1]);
+            const glm::quat carry =
+                rotationBetweenUnit(glm::normalize(w.world[k] * w.offset[k]), direction);
+            const glm::vec3 axis = carry * (w.world[k] * w.childAxis[k]);
+            const float excess = angleBetween(axis, next) - w.limits[k + 1].swing;
+            if (excess > 0) {
+                const glm::vec3 normal = glm::cross(axis, next);
+                const float nl = glm::length(normal);
+                if (nl > 1e-9f) direction = rotationFromVector((excess / nl) * normal) * direction;
+            }
+        }
+        placed[k] = placed[k + 1] - w.length[k] * direction;
+    }
+    for (size_t k = 0; k < c.active; ++k) {
+        const glm::vec3 toward = placed[k + 1] - w.position[k];
+        const float len = glm::length(toward);
+        if (len > 1e-12f)
+            pointJoint(c, k, toward / len, w.mobility[k]);
+        else
+            pointJoint(c, k, glm::vec3(0), 0.0f);
+    }
+    c.forward(c.active);
+    return false;
+}
+
+// The effector's target distance squared with joint k at local rotation q and the others as
+// they are (world[k - 1] and position[k] from the last forward pass).
+float squaredErrorWith(const Chain& c, size_t k, glm::quat q) {
+    const IkWorkspace& w = c.w;
+    glm::quat world = c.jointFrame(k) * q;
+    glm::vec3 p = w.position[k] + w.scale[k] * (world * w.offset[k]);
+    for (size_t j = k + 1; j < c.active; ++j) {
+        world = world * w.frame[j] * w.local[j];
+        p += w.scale[j] * (world * w.offset[j]);
+    }
+    const glm::vec3 d = p - c.target;
+    return glm::dot(d, d);
+}
+
+// The finite-difference baseline: f = |e - t|^2 / 2, its gradient with respect to each joint's
+// three world-axis angles measured by central differences of forward kinematics (the chain
+// beyond the joint recomputed for each probe: O(n^2) a measurement), then a gradient step
+// -alpha m_k g_k. alpha adapts ("bold driver"): x1.5 after a step that lowers f, halved and the
+// step retried (up to 30 times) after one that does not.
+struct FiniteDifferenceState {
+    float alpha = 0;
+};
+
+bool stepFiniteDifference(Chain& c, FiniteDifferenceState& state, float h, float maxStep) {
+    IkWorkspace& w = c.w;
+    const float f0 = 0.5f * c.effectorError() * c.effectorError();
+    const glm::vec3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (size_t k = 0; k < c.active; ++k) {
+        const glm::quat frameK = c.jointFrame(k);
+        const glm::quat inverseFrame = glm::conjugate(frameK);
+        glm::vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            const glm::quat plus = inverseFrame * rotationFromVector(h * axes[a]) * w.world[k];
+            const glm::quat minus = inverseFrame * rotationFromVector(-h * axes[a]) * w.world[k];
+            g[a] = 0.25f * (squaredErrorWith(c, k, plus) - squaredErrorWith(c, k, minus)) / h;
+        }
+        w.gradient[k] = g;
+        w.saved[k] = w.local[k];
+    }
+    for (int attempt = 0; attempt < 30; ++attempt) {
+        for (size_t k = 0; k < c.active; ++k)
+            w.scratch[k] = -state.alpha * w.mobility[k] * w.gradient[k];
+        applyTurns(c, maxStep);
+        const float f1 = 0.5f * c.effectorError() * c.effectorError();
+        if (f1 < f0) {
+            state.alpha *= 1.5f;
+            return false;
+        }
+        for (size_t k = 0; k < c.active; ++k) w.local[k] = w.saved[k];
+        c.forward(0);
+        state.alpha *= 0.5f;
+    }
+    return false;
+}
+
+}  // namespace
+
+glm::quat clampToLimits(glm::quat q, const JointLimits& limits) {
+    if (limits.swing >= kPi && limits.twist >= kPi) return q;
+    if (q.w < 0) q = -q;
+    // Swing-twist about +Y: twist = (w, 0, y, 0) normalised, swing = q twist^-1 (no y part).
+    const float tn = std::sqrt(q.w * q.w + q.y * q.y);
+    glm::quat twist = tn > 1e-9f ? glm::quat(q.w / tn, 0, q.y / tn, 0) : glm::quat(1, 0, 0, 0);
+    glm::quat swing = q * glm::conjugate(twist);
+    bool changed = false;
+    const float twistAngle = 2 * std::atan2(twist.y, twist.w);
+    if (std::abs(twistAngle) > limits.twist) {
+        const float half = 0.5f * std::copysign(limits.twist, twistAngle);
+        twist = glm::quat(std::cos(half), 0, std::sin(half), 0);
+        changed = true;
+    }
+    if (swing.w < 0) swing = -swing;
+    const glm::vec3 axis(swing.x, swing.y, swing.z);
+    const float s = glm::length(axis);
+    if (2 * std::atan2(s, swing.w) > limits.swing && s > 0) {
+        const float half = 0.5f * limits.swing;
+        const glm::vec3 v = (std::sin(half) / s) * axis;
+        swing = glm::quat(std::cos(half), v.x, v.y, v.z);
+        changed = true;
+    }
+    return changed ? glm::normalize(swing * twist) : q;
+}
+
+IkResult solveIk(IkMethod method, const Rig& rig, std::span<const uint32_t> chain,
+                 const IkGoal& goal, const IkOptions& options, Pose& pose, IkWorkspace& work) {
+    Chain c{work};
+    IkResult result;
+    if (!load(rig, chain, pose, options, c)) return result;
+    c.goal = goal.position;
+    c.aimed = false;
+    if (goal.aim) {
+        const float len = glm::length(*goal.aim);
+        if (len > 0) {
+            c.aimed = true;
+            c.aim = *goal.aim / len;
+        }
+    }
+    c.active = c.aimed ? c.n - 1 : c.n;
+    c.target = c.aimed ? goal.position - work.length[c.n - 1] * c.aim : goal.position;
+    result.reachable = glm::length(c.target - work.position[0]) <= c.reach();
+
+    switch (method) {
+        case IkMethod::FiniteDifference: {
+            FiniteDifferenceState state;
+            const float reach = std::max(c.reach(), 1e-6f);
+            state.alpha = 1 / (reach * reach);
+            result = iterate(c, options, result, [&] {
+                return stepFiniteDifference(c, state, options.differenceStep, options.maxStep);
+            });
+            break;
+        }
+        case IkMethod::Ccd:
+            result = iterate(c, options, result, [&] { return stepCcd(c); });
+            break;
+        case IkMethod::JacobianTranspose:
+            result = iterate(c, options, result,
+                             [&] { return stepJacobianTranspose(c, options.maxStep); });
+            break;
+        case IkMethod::DampedLeastSquares: {
+            const float lambda = options.damping * c.reach();
+            result = iterate(c, options, result,
+                             [&] { return stepDampedLeastSquares(c, lambda, options.maxStep); });
+            break;
+        }
+        case IkMethod::Fabrik: {
+            const bool reachable = result.reachable;
+            result = iterate(c, options, result, [&] { return stepFabrik(c, reachable); });
+            break;
+        }
+    }
+    for (size_t k = 0; k < c.n; ++k) pose.rotation[chain[k]] = work.local[k];
+    return result;
+}
+
+glm::vec3 chainTip(const Rig& rig, const Pose& pose, std::span<const uint32_t> chain) {
+    const uint32_t last = chain.back();
+    return apply(worldTransformOf(rig, pose, last), glm::vec3(0, rig.length[last], 0));
+}
+
+const char* ikMethodName(IkMethod method) {
+    switch (method) {
+        case IkMethod::FiniteDifference:
+            return "finite-difference";
+        case IkMethod::Ccd:
+            return "ccd";
+        case IkMethod::JacobianTranspose:
+            return "jacobian-transpose";
+        case IkMethod::DampedLeastSquares:
+            return "dls";
+        case IkMethod::Fabrik:
+            return "fabrik";
+    }
+    return "?";
+}
+
+}  // namespace sylva::animate
