@@ -24,10 +24,8 @@ void worldTransforms(const Rig& rig, const Pose& pose, std::span<Similarity> wor
     }
 }
 
-void skinTransforms(const Rig& rig, std::span<const Similarity> world,
-                    std::span<Similarity> skin) {
-    for (size_t b = 0; b < rig.size(); ++b)
-        skin[b] = compose(world[b], inverse(rig.restWorld[b]));
+void skinTransforms(const Rig& rig, std::span<const Similarity> world, std::span<Similarity> skin) {
+    for (size_t b = 0; b < rig.size(); ++b) skin[b] = compose(world[b], inverse(rig.restWorld[b]));
 }
 
 void skinMatrices(const Rig& rig, std::span<const Similarity> world, std::span<Affine> skin) {

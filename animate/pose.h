@@ -3,7 +3,10 @@
 /// bone's rest local transform and expressed in the bone's own frame (origin at its base, +Y
 /// along it), so the identity pose is the rest pose. A bone's world transform is
 ///   W_i = W_parent(i) * restLocal_i * P_i,   P_i: p -> t_i + s_i R(q_i) p,
-/// composed from the roots in one forward pass over bones in creation order.
+/// composed from the roots in one forward pass over bones in creation order. P is glTF's TRS
+/// order: the translation is in the bone's rest frame, not turned by its own rotation. In
+/// float, each composition rounds by about 1e-7 of the distance from the origin, so a chain of
+/// depth d reproduces its rest transforms to about 1e-7 sqrt(d) of the plant's reach.
 
 #include <cstddef>
 #include <span>
@@ -40,8 +43,7 @@ void worldTransforms(const Rig& rig, const Pose& pose, std::span<Similarity> wor
 
 /// Skinning transforms M_k = W_k * inverse(restWorld_k), which take a rest-pose world point
 /// bound to bone k to its posed world position. `skin` receives rig.size() transforms.
-void skinTransforms(const Rig& rig, std::span<const Similarity> world,
-                    std::span<Similarity> skin);
+void skinTransforms(const Rig& rig, std::span<const Similarity> world, std::span<Similarity> skin);
 
 /// The same as 3x4 matrices, the form linear blend skinning blends.
 void skinMatrices(const Rig& rig, std::span<const Similarity> world, std::span<Affine> skin);

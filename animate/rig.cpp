@@ -115,8 +115,8 @@ std::vector<uint32_t> chainTo(const Rig& rig, uint32_t end, size_t count) {
 void markIkChain(Rig& rig, std::span<const uint32_t> chain) {
     for (size_t i = 0; i < chain.size(); ++i)
         rig.role[chain[i]] = i + 1 == chain.size() ? IkRole::EndEffector
-                             : i == 0             ? IkRole::ChainStart
-                                                  : IkRole::Middle;
+                             : i == 0              ? IkRole::ChainStart
+                                                   : IkRole::Middle;
 }
 
 }  // namespace sylva::animate

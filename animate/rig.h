@@ -43,21 +43,21 @@ enum class IkRole : uint8_t {
 /// bones between it and its root, so branches added elsewhere, or later in the same axis, or
 /// beyond the tip, leave it unchanged.
 struct Rig {
-    std::vector<std::string> name;       ///< path name, see above
-    std::vector<int32_t> parent;         ///< as Skeleton::parent (-1 for a root)
-    std::vector<uint32_t> childStart;    ///< size()+1 offsets into `children`
-    std::vector<uint32_t> children;      ///< each bone's children, in creation order
-    std::vector<Similarity> restLocal;   ///< rest transform relative to the parent (roots: world)
-    std::vector<Similarity> restWorld;   ///< rest transform, bone space to world space
-    std::vector<float> length;           ///< segment length (world units)
-    std::vector<float> radius;           ///< tube radius at the base (world units)
+    std::vector<std::string> name;      ///< path name, see above
+    std::vector<int32_t> parent;        ///< as Skeleton::parent (-1 for a root)
+    std::vector<uint32_t> childStart;   ///< size()+1 offsets into `children`
+    std::vector<uint32_t> children;     ///< each bone's children, in creation order
+    std::vector<Similarity> restLocal;  ///< rest transform relative to the parent (roots: world)
+    std::vector<Similarity> restWorld;  ///< rest transform, bone space to world space
+    std::vector<float> length;          ///< segment length (world units)
+    std::vector<float> radius;          ///< tube radius at the base (world units)
     /// Bending stiffness relative to the stiffest bone, (r / r_max)^4: a beam's bending
     /// stiffness is E I with I = pi r^4 / 4, so the trunk bends least. In (0, 1].
     std::vector<float> stiffness;
-    std::vector<JointLimits> limits;     ///< free by default
-    std::vector<IkRole> role;            ///< None by default; set by markIkChain
-    std::vector<uint16_t> order;         ///< branching order (Skeleton::order)
-    std::vector<uint32_t> depth;         ///< bones up to the root (Skeleton::depth)
+    std::vector<JointLimits> limits;  ///< free by default
+    std::vector<IkRole> role;         ///< None by default; set by markIkChain
+    std::vector<uint16_t> order;      ///< branching order (Skeleton::order)
+    std::vector<uint32_t> depth;      ///< bones up to the root (Skeleton::depth)
 
     /// Number of bones.
     size_t size() const { return parent.size(); }
@@ -70,7 +70,7 @@ struct Rig {
     /// World position of bone b's tip at rest.
     glm::vec3 restTip(size_t b) const { return apply(restWorld[b], glm::vec3(0, length[b], 0)); }
 
-    std::vector<uint32_t> byName;        ///< bone indices sorted by name (for find)
+    std::vector<uint32_t> byName;  ///< bone indices sorted by name (for find)
 };
 
 /// Builds the rig of a skeleton: names, children, rest transforms, stiffness from the radii;

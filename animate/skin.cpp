@@ -81,8 +81,7 @@ void skinDualQuaternion(const SkinInput& in, const DualQuaternions& skin,
                 if (w[k] == 0) continue;
                 // q and -q are the same rotation: blend each on the pivot's side so that
                 // antipodal quaternions add instead of cancelling.
-                const float sw =
-                    glm::dot(skin.real[j[k]], pivot) < 0 ? -w[k] : w[k];
+                const float sw = glm::dot(skin.real[j[k]], pivot) < 0 ? -w[k] : w[k];
                 real = real + sw * skin.real[j[k]];
                 dual = dual + sw * skin.dual[j[k]];
                 scale += w[k] * skin.scale[j[k]];

@@ -10,8 +10,8 @@
 /// refined normals, and move the organs rigidly with their bones. The caller owns every buffer
 /// and reuses it across frames: nothing here allocates once the buffers have their size.
 
-#include <cstddef>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -60,8 +60,7 @@ void toDualQuaternions(std::span<const Similarity> skin, DualQuaternions& out);
 /// Dual-quaternion skinning of `in` (the blend's signs made consistent with each vertex's first
 /// influence, so antipodal quaternions do not cancel). Parallel; as skinLinear.
 void skinDualQuaternion(const SkinInput& in, const DualQuaternions& skin,
-                        std::span<turtle::Vec3> positions,
-                        std::span<turtle::Vec3> normals = {});
+                        std::span<turtle::Vec3> positions, std::span<turtle::Vec3> normals = {});
 
 /// What posing a built plant reads, built once per topology: the tube cage and its refinement
 /// (both may be absent for a plant without tubes) and the organ mesh. Views, not owners.
