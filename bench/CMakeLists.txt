@@ -34,14 +34,14 @@ endif()
 
 # animate_bench: keyframe evaluation, forward kinematics, skinning, the per-frame path of the
 # default tree, IK solvers, wind and growth (the motion library's speed targets); run by hand.
-if(TARGET sylva_animate)
+if(TARGET sylva_animate AND TARGET sylva_studio)
     add_executable(animate_bench
         animate_bench.cpp
         animate_bench_tracks.cpp
         animate_bench_ik.cpp
         animate_bench_growth.cpp
     )
-    target_link_libraries(animate_bench PRIVATE sylva_animate sylva_render sylva_turtle
+    target_link_libraries(animate_bench PRIVATE sylva_animate sylva_studio sylva_render sylva_turtle
                           sylva_lsystem benchmark::benchmark TBB::tbb)
     target_compile_definitions(animate_bench PRIVATE
         SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")

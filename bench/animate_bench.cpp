@@ -1,1 +1,223 @@
-// Placeholder: the benchmarks of animate/ come with it.
+/// animate_bench: the motion library's speed (forward kinematics, skinning and the per-frame
+/// path; the keyframe, IK and growth benchmarks are in animate_bench_*.cpp, linked into the
+/// same program). Plants are built the way the program builds them (studio/plant_build.h):
+/// the default tree (367 bones, 101 k refined vertices) and ABOP Fig 2.6a at n = 20
+/// (1,048,575 bones) for the million-bone skeleton.
+///   build/bench/animate_bench [--benchmark_filter=REGEX]
+/// Figures: bench/README.md.
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "animate/pose.h"
+#include "animate/rig.h"
+#include "animate/skin.h"
+#include "render/scene.h"
+#include "studio/plant_build.h"
+
+namespace {
+
+using namespace sylva;
+using animate::Pose;
+using animate::Similarity;
+
+struct BenchPlant {
+    studio::BuiltPlant built;
+    animate::Rig rig;
+    animate::PlantSkin skin() const {
+        return {&built.cage, built.refinement ? &*built.refinement : nullptr, &built.organs};
+    }
+};
+
+// Built once per program: the plants are the expensive part of setting up.
+const BenchPlant& plant(const std::string& file, std::optional<int> steps, int subdiv) {
+    static std::map<std::string, std::unique_ptr<BenchPlant>> cache;
+    const std::string key =
+        file + "/" + std::to_string(steps.value_or(-1)) + "/" + std::to_string(subdiv);
+    auto& slot = cache[key];
+    if (!slot) {
+        studio::PlantRequest request;
+        request.file = file;
+        request.steps = steps;
+        request.subdiv = subdiv;
+        request.keepSkin = true;
+        request.maxTriangles = 200'000'000;
+        studio::PlantBuild b = studio::buildPlant(request);
+        if (!b.built) {
+            std::fprintf(stderr, "animate_bench: cannot build %s\n", file.c_str());
+            std::exit(1);
+        }
+        slot = std::make_unique<BenchPlant>();
+        slot->built = std::move(*b.built);
+        slot->rig = animate::buildRig(slot->built.plant.skeleton);
+    }
+    return *slot;
+}
+
+const BenchPlant& defaultTree() { return plant("", std::nullopt, 2); }
+const BenchPlant& millionBones() {
+    return plant(std::string(SYLVA_EXAMPLES_DIR) + "/abop/fig2_6a.lsys", 20, 0);
+}
+
+// A pose of small rotations everywhere, different for each frame index.
+void swayPose(Pose& pose, int frame) {
+    const float t = 0.04f * float(frame);
+    for (size_t b = 0; b < pose.size(); ++b) {
+        const float a = 0.05f * std::sin(t + 0.37f * float(b % 97));
+        pose.rotation[b] = glm::quat(std::cos(a), 0, 0, std::sin(a));
+    }
+}
+
+void BM_WorldTransforms(benchmark::State& state, const BenchPlant& (*which)()) {
+    const BenchPlant& p = which();
+    Pose pose = Pose::identity(p.rig.size());
+    swayPose(pose, 1);
+    std::vector<Similarity> world(p.rig.size());
+    for (auto _ : state) {
+        animate::worldTransforms(p.rig, pose, world);
+        benchmark::DoNotOptimize(world.data());
+        benchmark::ClobberMemory();
+    }
+    state.counters["bones"] = double(p.rig.size());
+    state.counters["bones/s"] =
+        benchmark::Counter(double(p.rig.size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_CAPTURE(BM_WorldTransforms, default_tree, defaultTree)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_WorldTransforms, fig2_6a_n20, millionBones)->Unit(benchmark::kMillisecond);
+
+// Linear blend skinning throughput: the refined mesh of Fig 2.6a n=20 at level 0 (the cage
+// itself triangulated: 13.6 M vertices, two influences at joints) skinned directly, on 1 and
+// 2 threads.
+void BM_SkinLinear(benchmark::State& state) {
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                                size_t(state.range(0)));
+    const BenchPlant& p = millionBones();
+    const turtle::SkinnedMesh& m = p.built.mesh;
+    Pose pose = Pose::identity(p.rig.size());
+    swayPose(pose, 3);
+    std::vector<Similarity> world(p.rig.size());
+    animate::worldTransforms(p.rig, pose, world);
+    std::vector<animate::Affine> matrices(p.rig.size());
+    animate::skinMatrices(p.rig, world, matrices);
+    size_t influences = 0;
+    for (const auto& w : m.weights)
+        for (float x : w) influences += x != 0;
+    std::vector<turtle::Vec3> positions(m.vertexCount()), normals(m.vertexCount());
+    const animate::SkinInput in{m.positions, m.normals, m.joints, m.weights};
+    for (auto _ : state) {
+        animate::skinLinear(in, matrices, positions, normals);
+        benchmark::DoNotOptimize(positions.data());
+    }
+    state.counters["vertices"] = double(m.vertexCount());
+    state.counters["influences/s"] =
+        benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SkinLinear)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SkinDualQuaternion(benchmark::State& state) {
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                                size_t(state.range(0)));
+    const BenchPlant& p = millionBones();
+    const turtle::SkinnedMesh& m = p.built.mesh;
+    Pose pose = Pose::identity(p.rig.size());
+    swayPose(pose, 3);
+    std::vector<Similarity> world(p.rig.size()), skin(p.rig.size());
+    animate::worldTransforms(p.rig, pose, world);
+    animate::skinTransforms(p.rig, world, skin);
+    animate::DualQuaternions dq;
+    animate::toDualQuaternions(skin, dq);
+    size_t influences = 0;
+    for (const auto& w : m.weights)
+        for (float x : w) influences += x != 0;
+    std::vector<turtle::Vec3> positions(m.vertexCount()), normals(m.vertexCount());
+    const animate::SkinInput in{m.positions, m.normals, m.joints, m.weights};
+    for (auto _ : state) {
+        animate::skinDualQuaternion(in, dq, positions, normals);
+        benchmark::DoNotOptimize(positions.data());
+    }
+    state.counters["influences/s"] =
+        benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SkinDualQuaternion)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Compute throughput with the data in cache: the default tree's cage (6.6 k vertices, two
+// influences at each joint ring), skinned over and over, on one thread.
+void BM_SkinLinearCage(benchmark::State& state) {
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 1);
+    const BenchPlant& p = defaultTree();
+    const turtle::Cage& c = p.built.cage;
+    Pose pose = Pose::identity(p.rig.size());
+    swayPose(pose, 2);
+    std::vector<Similarity> world(p.rig.size());
+    animate::worldTransforms(p.rig, pose, world);
+    std::vector<animate::Affine> matrices(p.rig.size());
+    animate::skinMatrices(p.rig, world, matrices);
+    size_t influences = 0;
+    for (const auto& w : c.weights)
+        for (float x : w) influences += x != 0;
+    std::vector<turtle::Vec3> positions(c.vertexCount());
+    const animate::SkinInput in{c.positions, {}, c.joints, c.weights};
+    for (auto _ : state) {
+        animate::skinLinear(in, matrices, positions);
+        benchmark::DoNotOptimize(positions.data());
+    }
+    state.counters["vertices"] = double(c.vertexCount());
+    state.counters["influences/s"] =
+        benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SkinLinearCage)->Unit(benchmark::kMicrosecond);
+
+// The default tree's whole per-frame path: FK, skinning matrices, the cage, the stencils, the
+// refined normals and the organs (arg: 0 linear, 1 dual quaternions).
+void BM_PoseDefaultTree(benchmark::State& state) {
+    const BenchPlant& p = defaultTree();
+    const auto method =
+        state.range(0) == 0 ? animate::SkinMethod::Linear : animate::SkinMethod::DualQuaternion;
+    Pose pose = Pose::identity(p.rig.size());
+    std::vector<Similarity> world(p.rig.size());
+    animate::PosedPlant posed;
+    int frame = 0;
+    for (auto _ : state) {
+        swayPose(pose, frame++);
+        animate::worldTransforms(p.rig, pose, world);
+        animate::posePlant(p.rig, p.skin(), world, method, posed);
+        benchmark::DoNotOptimize(posed.positions.data());
+    }
+    state.counters["vertices"] = double(posed.positions.size());
+    state.counters["bones"] = double(p.rig.size());
+}
+BENCHMARK(BM_PoseDefaultTree)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same, then render/'s refit of the posed mesh (Scene::updatePose and commit).
+void BM_PoseAndRefitDefaultTree(benchmark::State& state) {
+    const BenchPlant& p = defaultTree();
+    render::Scene scene;
+    const uint32_t id = scene.addPlant(p.built.mesh, p.built.organTriangleStart);
+    scene.commit();
+    Pose pose = Pose::identity(p.rig.size());
+    std::vector<Similarity> world(p.rig.size());
+    animate::PosedPlant posed;
+    int frame = 0;
+    for (auto _ : state) {
+        swayPose(pose, frame++);
+        animate::worldTransforms(p.rig, pose, world);
+        animate::posePlant(p.rig, p.skin(), world, animate::SkinMethod::Linear, posed);
+        scene.updatePose(id, posed.positions, posed.normals);
+        scene.commit();
+    }
+    state.counters["triangles"] = double(p.built.mesh.triangleCount());
+}
+BENCHMARK(BM_PoseAndRefitDefaultTree)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
