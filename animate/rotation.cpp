@@ -70,7 +70,7 @@ template <class Q, class T>
 Q slerpImpl(const Q& a, Q b, T u, T nearlyEqual) {
     if (glm::dot(a, b) < 0) b = -b;
     // The arc angle between a and b on the unit sphere of R^4: |a - b| = 2 sin(phi/2),
-    // |a + b| = 2 cos(phi/2). acos(dot) would lose half the digits for close keys.
+    // |a + b| = 2 cos(phi/2); exact to rounding for close keys, unlike acos(dot).
     const T phi = 2 * std::atan2(glm::length(a - b), glm::length(a + b));
     if (phi < nearlyEqual) return glm::normalize(a * (1 - u) + b * u);
     const T inv = 1 / std::sin(phi);

@@ -120,9 +120,12 @@ struct SlerpArc {
 };
 
 /// Spherical linear interpolation along the shorter arc: at u = 0 a, at u = 1 b (or -b), at
-/// constant angular velocity in u. The arc angle comes from atan2 (not acos, which GLM's slerp
-/// uses and which loses precision for close keys); nearly equal keys fall back to a
-/// normalised lerp. u outside [0, 1] extrapolates along the same great circle.
+/// constant angular velocity in u; nearly equal keys fall back to a normalised lerp. u outside
+/// [0, 1] extrapolates along the same great circle. The same formula as GLM's slerp (which
+/// also takes the shorter arc) through SlerpArc, so that the tracks, which precompute one arc
+/// per segment, and single calls agree; the arc angle comes from atan2, which holds every
+/// digit for close keys where acos(dot) keeps about half (harmless for slerp's uniformity, whose
+/// sensitivity to the angle is O(angle²), but not for angleBetween-style uses).
 glm::quat slerpShortest(const glm::quat& a, const glm::quat& b, float u);
 /// Spherical linear interpolation along the shorter arc, in double.
 glm::dquat slerpShortest(const glm::dquat& a, const glm::dquat& b, double u);
