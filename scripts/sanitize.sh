@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Builds the lsystem tests with clang, AddressSanitizer and UndefinedBehaviorSanitizer in
-# build-asan/ and runs them. Any sanitizer report (including a leak) fails.
+# Builds the lsystem and animate tests with clang, AddressSanitizer and
+# UndefinedBehaviorSanitizer in build-asan/ and runs them. Any sanitizer report (including a
+# leak) fails.
 #   scripts/sanitize.sh [build-dir]      default: build-asan/ in the repository root
 set -euo pipefail
 
@@ -21,34 +22,40 @@ fi
 
 echo "sanitize: configuring $build_dir (clang, ASan + UBSan)"
 CC=clang CXX=clang++ cmake --log-level=WARNING "${args[@]}"
-echo "sanitize: building lsystem_tests"
-cmake --build "$build_dir" -j "$(nproc)" --target lsystem_tests
+suites=(lsystem_tests animate_tests)
+echo "sanitize: building ${suites[*]}"
+cmake --build "$build_dir" -j "$(nproc)" --target "${suites[@]}"
 
-tests=$(find "$build_dir" -type f -name lsystem_tests -perm -u+x | head -n 1)
-if [[ -z "$tests" ]]; then
-    echo "sanitize: lsystem_tests was not built" >&2
-    exit 1
-fi
-
-log="$build_dir/sanitize.log"
-echo "sanitize: running $tests (log: $log)"
-set +e
-(
-    cd "$root"
-    ASAN_OPTIONS=detect_leaks=1:halt_on_error=1 \
-    UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-        "$tests" --gtest_brief=1
-) 2>&1 | tee "$log"
-status=${PIPESTATUS[0]}
-set -e
-
-# A report that somehow did not change the exit code still fails the run.
-if grep -Eq 'ERROR: (Address|Leak|UndefinedBehavior)Sanitizer|[0-9]+:[0-9]+: runtime error:' "$log"; then
-    echo "sanitize: sanitizer report found in $log" >&2
-    ((status != 0)) || status=1
-fi
+status=0
+for suite in "${suites[@]}"; do
+    tests=$(find "$build_dir" -type f -name "$suite" -perm -u+x | head -n 1)
+    if [[ -z "$tests" ]]; then
+        echo "sanitize: $suite was not built" >&2
+        exit 1
+    fi
+    log="$build_dir/sanitize-$suite.log"
+    echo "sanitize: running $tests (log: $log)"
+    set +e
+    (
+        cd "$root"
+        ASAN_OPTIONS=detect_leaks=1:halt_on_error=1 \
+        UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+            "$tests" --gtest_brief=1
+    ) 2>&1 | tee "$log"
+    suite_status=${PIPESTATUS[0]}
+    set -e
+    # A report that somehow did not change the exit code still fails the run.
+    if grep -Eq 'ERROR: (Address|Leak|UndefinedBehavior)Sanitizer|[0-9]+:[0-9]+: runtime error:' \
+            "$log"; then
+        echo "sanitize: sanitizer report found in $log" >&2
+        ((suite_status != 0)) || suite_status=1
+    fi
+    if ((suite_status != 0)); then
+        echo "sanitize: $suite FAILED (exit $suite_status)" >&2
+        status=$suite_status
+    fi
+done
 if ((status != 0)); then
-    echo "sanitize: FAILED (exit $status)" >&2
     exit "$status"
 fi
 echo "sanitize: passed"
