@@ -333,19 +333,28 @@ void pointJoint(Chain& c, size_t k, glm::vec3 direction, float mobility) {
     w.position[k + 1] = w.position[k] + w.scale[k] * (w.world[k] * w.offset[k]);
 }
 
+// An unreachable target: every active bone, from the base up, pointed along the line from the
+// chain's base to the target (the smallest turn, within limits), whatever the bone's mobility:
+// the straight chain is where the tip-to-target distance is least.
+void straighten(Chain& c) {
+    const glm::vec3 direction = glm::normalize(c.target - c.w.position[0]);
+    for (size_t k = 0; k < c.active; ++k) pointJoint(c, k, direction, 1.0f);
+    c.forward(c.active);
+}
+
 // FABRIK (Aristidou & Lasenby 2011). Backward: the effector is put on the target and each
 // joint, from the tip down, on the line to its old position at its bone's length from the one
 // after it. Forward: from the fixed base up, each bone is turned toward the joint the backward
-// pass placed after it: the smallest turn, scaled by the bone's mobility and clamped to its
-// limits, so the forward pass is forward kinematics and the chain stays a chain of rotations.
+// pass placed after it: the smallest turn, clamped to its limits, so the forward pass is
+// forward kinematics and the chain stays a chain of rotations. Stiffness acts in the backward
+// pass (a bone moves m of the way to its new direction); in the forward pass too it made FABRIK
+// stall short of targets, the two passes undoing each other.
 // An unreachable target (farther than the chain's length) points every bone at it in one pass,
 // as in the paper.
 bool stepFabrik(Chain& c, bool reachable) {
     IkWorkspace& w = c.w;
     if (!reachable) {
-        const glm::vec3 direction = glm::normalize(c.target - w.position[0]);
-        for (size_t k = 0; k < c.active; ++k) pointJoint(c, k, direction, 1.0f);
-        c.forward(c.active);
+        straighten(c);
         return true;
     }
     glm::vec3* placed = w.scratch.data();
@@ -357,15 +366,18 @@ bool stepFabrik(Chain& c, bool reachable) {
             placed[k] = w.position[k];
             continue;
         }
-        glm::vec3 direction = -back / len;  // bone k, from its base toward joint k + 1
+        // Bone k, from its base toward joint k + 1: a stiff bone keeps part of its direction
+        // here as in the forward pass, so that the flexible bones take up the bending.
+        const glm::vec3 was = glm::normalize(w.world[k] * w.offset[k]);
+        glm::vec3 direction =
+            scaleRotation(rotationBetweenUnit(was, -back / len), w.mobility[k]) * was;
         // The backward pass honours the swing limit of joint k + 1 (Aristidou & Lasenby 2011,
         // section 4.1, in the simple form of a cone): the bone after joint k + 1 may leave the
         // cone's axis, which is bone k's rest direction for its child carried along with bone
         // k, by at most that joint's swing. When it would, bone k is turned toward it instead.
         if (k + 1 < c.active && w.limits[k + 1].swing < kPi && w.length[k + 1] > 0) {
             const glm::vec3 next = glm::normalize(placed[k + 2] - placed[k + 1]);
-            const glm::quat carry =
-                rotationBetweenUnit(glm::normalize(w.world[k] * w.offset[k]), direction);
+            const glm::quat carry = rotationBetweenUnit(was, direction);
             const glm::vec3 axis = carry * (w.world[k] * w.childAxis[k]);
             const float excess = angleBetween(axis, next) - w.limits[k + 1].swing;
             if (excess > 0) {
@@ -380,7 +392,7 @@ bool stepFabrik(Chain& c, bool reachable) {
         const glm::vec3 toward = placed[k + 1] - w.position[k];
         const float len = glm::length(toward);
         if (len > 1e-12f)
-            pointJoint(c, k, toward / len, w.mobility[k]);
+            pointJoint(c, k, toward / len, 1.0f);
         else
             pointJoint(c, k, glm::vec3(0), 0.0f);
     }
@@ -489,6 +501,14 @@ IkResult solveIk(IkMethod method, const Rig& rig, std::span<const uint32_t> chai
     c.target = c.aimed ? goal.position - work.length[c.n - 1] * c.aim : goal.position;
     result.reachable = glm::length(c.target - work.position[0]) <= c.reach();
 
+    if (!result.reachable && options.straightenUnreachable && method != IkMethod::Fabrik) {
+        result = iterate(c, options, result, [&] {
+            straighten(c);
+            return true;
+        });
+        for (size_t k = 0; k < c.n; ++k) pose.rotation[chain[k]] = work.local[k];
+        return result;
+    }
     switch (method) {
         case IkMethod::FiniteDifference: {
             FiniteDifferenceState state;

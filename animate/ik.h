@@ -38,7 +38,7 @@ enum class IkMethod : uint8_t {
     Ccd,                 ///< a joint turns m times the angle that best aligns the tip
     JacobianTranspose,   ///< weighted transpose: dtheta = alpha W J^T e, W = diag(m)
     DampedLeastSquares,  ///< weighted DLS: dtheta = W J^T (J W J^T + lambda^2 I)^-1 e
-    Fabrik,              ///< a bone's new direction is slerp(old, reached, m) in each pass
+    Fabrik,              ///< in the backward pass a bone's new direction is slerp(old, reached, m)
 };
 
 /// What the chain reaches for.
@@ -67,6 +67,11 @@ struct IkOptions {
     int stallIterations = 8;  ///< see stallRatio
     /// FiniteDifference: the angle step of the central differences (radians).
     float differenceStep = 1e-3f;
+    /// A target beyond the chain's reach is answered in closed form by every solver, as FABRIK
+    /// does: each bone, from the base up, pointed at the target (within limits). False lets the
+    /// iterative solvers run on it (the Jacobian transpose and DLS then stall bent; see
+    /// docs/animation-ik.md); FABRIK always straightens.
+    bool straightenUnreachable = true;
 };
 
 /// How a solve ended.
