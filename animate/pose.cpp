@@ -17,10 +17,21 @@ void worldTransforms(const Rig& rig, const Pose& pose, std::span<Similarity> wor
     const float* scale = pose.scale.data();
     Similarity* out = world.data();
     for (size_t b = 0; b < n; ++b) {
-        const Similarity local =
-            compose(rest[b], Similarity{rotation[b], translation[b], scale[b]});
+        // local = rest * P, with the rotation of P.t skipped when P has no translation (the
+        // usual pose: rotations only), then world = world[parent] * local.
+        const Similarity& r = rest[b];
+        const glm::quat q = r.rotation * rotation[b];
+        glm::vec3 t = r.translation;
+        const glm::vec3 pt = translation[b];
+        if (pt.x != 0 || pt.y != 0 || pt.z != 0) t += r.scale * (r.rotation * pt);
+        const float s = r.scale * scale[b];
         const int32_t p = parent[b];
-        out[b] = p < 0 ? local : compose(out[p], local);
+        if (p < 0) {
+            out[b] = {q, t, s};
+        } else {
+            const Similarity& w = out[p];
+            out[b] = {w.rotation * q, w.translation + w.scale * (w.rotation * t), w.scale * s};
+        }
     }
 }
 
