@@ -1007,9 +1007,10 @@ private:
 
 }  // namespace
 
-Result<Grammar> parseGrammarFile(const std::filesystem::path& path) {
+Result<Grammar> parseGrammarFile(const std::filesystem::path& path,
+                                 const ParseOptions& options) {
     Parser p;
-    preprocessFile(path, p.source(), p.sink());
+    preprocessFile(path, p.source(), p.sink(), options.includesAnywhere);
     if (p.source().files.empty()) {
         Result<Grammar> r;
         r.diagnostics = std::move(p.sink().diagnostics());
@@ -1019,9 +1020,10 @@ Result<Grammar> parseGrammarFile(const std::filesystem::path& path) {
 }
 
 Result<Grammar> parseGrammarString(std::string_view text, const std::string& name,
-                                   const std::filesystem::path& includeDir) {
+                                   const std::filesystem::path& includeDir,
+                                   const ParseOptions& options) {
     Parser p;
-    preprocessString(text, name, includeDir, p.source(), p.sink());
+    preprocessString(text, name, includeDir, p.source(), p.sink(), options.includesAnywhere);
     return p.run();
 }
 

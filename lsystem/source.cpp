@@ -1,12 +1,18 @@
 #include "lsystem/source.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
 #include <map>
 #include <set>
 #include <sstream>
+
+#include "lsystem/limits.h"
 
 namespace sylva::lsys {
 
@@ -48,13 +54,20 @@ size_t editDistance(std::string_view a, std::string_view b) {
 
 namespace {
 
-bool isIdentStart(char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
-}
+bool isIdentStart(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
 bool isIdentChar(char c) { return isIdentStart(c) || (c >= '0' && c <= '9'); }
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
 
 /// Text with the origin of each character.
+/// Text being expanded, with where its characters came from: a location per character (a
+/// line of a file), or one location for all (a macro body takes the macro name's location).
+struct LocView {
+    std::string_view text;
+    const SourceLoc* locs = nullptr;  // per character; null: every character is at `uniform`
+    SourceLoc uniform{};
+    SourceLoc at(size_t i) const { return locs != nullptr ? locs[i] : uniform; }
+};
+
 struct LocText {
     std::string text;
     std::vector<SourceLoc> locs;
@@ -62,10 +75,12 @@ struct LocText {
         text.push_back(c);
         locs.push_back(l);
     }
-    void append(const LocText& o, size_t b, size_t e) {
-        text.append(o.text, b, e - b);
-        locs.insert(locs.end(), o.locs.begin() + static_cast<ptrdiff_t>(b),
-                    o.locs.begin() + static_cast<ptrdiff_t>(e));
+    void append(const LocView& o, size_t b, size_t e) {
+        text.append(o.text.substr(b, e - b));
+        if (o.locs != nullptr)
+            locs.insert(locs.end(), o.locs + b, o.locs + e);
+        else
+            locs.insert(locs.end(), e - b, o.uniform);
     }
 };
 
@@ -76,45 +91,163 @@ struct Macro {
     SourceLoc loc;
 };
 
+// Physical lines: a line ends at "\n", "\r\n" or a lone "\r" (old Mac files), the same rule
+// logicalLines() counts lines by.
 std::vector<std::string> splitLines(std::string_view text) {
     std::vector<std::string> lines;
     size_t b = 0;
     while (b <= text.size()) {
-        size_t e = text.find('\n', b);
+        size_t e = text.find_first_of("\r\n", b);
         if (e == std::string_view::npos) e = text.size();
-        std::string line(text.substr(b, e - b));
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        lines.push_back(std::move(line));
+        lines.emplace_back(text.substr(b, e - b));
         if (e == text.size()) break;
         b = e + 1;
+        if (text[e] == '\r' && b < text.size() && text[b] == '\n') ++b;
     }
     return lines;
 }
 
+const char* fileKind(mode_t mode) {
+    if (S_ISDIR(mode)) return "a directory";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+    if (S_ISSOCK(mode)) return "a socket";
+    return "not a regular file";
+}
+
+/// Reads a grammar file: a regular file of at most kMaxSourceFileBytes, opened without
+/// blocking (a FIFO is refused, not waited on) and read to its end; the error says why not.
+bool readSourceFile(const std::filesystem::path& path, std::string& text, std::string& error) {
+    int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) {
+        error = errno == ENOENT ? "no such file" : std::strerror(errno);
+        return false;
+    }
+    struct stat st {};
+    bool ok = ::fstat(fd, &st) == 0;
+    if (!ok) {
+        error = std::strerror(errno);
+    } else if (!S_ISREG(st.st_mode)) {
+        error = fmt::format("it is {}, not a regular file", fileKind(st.st_mode));
+        ok = false;
+    } else if (static_cast<uint64_t>(st.st_size) > kMaxSourceFileBytes) {
+        error = fmt::format("it is larger than the limit of {} MiB for one grammar file",
+                            kMaxSourceFileBytes >> 20);
+        ok = false;
+    }
+    // Back to blocking reads, and read to the end (files in /proc report size 0), stopping
+    // one byte past the limit.
+    if (ok) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+    text.clear();
+    char buf[1 << 16];
+    while (ok) {
+        ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) {
+            error = fmt::format("cannot read it: {}", std::strerror(errno));
+            ok = false;
+            break;
+        }
+        if (n == 0) break;
+        text.append(buf, static_cast<size_t>(n));
+        if (text.size() > kMaxSourceFileBytes) {
+            error = fmt::format("it is larger than the limit of {} MiB for one grammar file",
+                                kMaxSourceFileBytes >> 20);
+            ok = false;
+        }
+    }
+    ::close(fd);
+    if (ok) {
+        size_t nul = text.find('\0');
+        if (nul != std::string::npos) {
+            error = fmt::format("it is not a text file (a NUL byte at offset {})", nul);
+            ok = false;
+        }
+    }
+    if (!ok) text.clear();
+    return ok;
+}
+
+// True when `path` (made absolute and canonical, symbolic links resolved) lies in `folder`.
+bool isInside(const std::filesystem::path& path, const std::filesystem::path& folder) {
+    auto p = path.begin(), f = folder.begin();
+    for (; f != folder.end(); ++f, ++p) {
+        if (f->empty()) continue;  // a trailing separator
+        if (p == path.end() || *p != *f) return false;
+    }
+    return true;
+}
+
 class Preprocessor {
-public:
-    Preprocessor(Source& out, DiagnosticSink& sink) : out_(out), sink_(sink) {}
+  public:
+    Preprocessor(Source& out, DiagnosticSink& sink, bool includesAnywhere)
+        : out_(out), sink_(sink), includesAnywhere_(includesAnywhere) {}
+
+    /// True when a limit stopped the preprocessing: what was read is incomplete.
+    bool stopped() const { return stopped_; }
+
+    /// The folder includes must stay in (set before the first file is read).
+    void setFolder(const std::filesystem::path& folder) {
+        std::error_code ec;
+        folder_ = std::filesystem::weakly_canonical(std::filesystem::absolute(folder, ec), ec);
+        if (ec) folder_ = folder;
+    }
 
     void runFile(const std::filesystem::path& path, const std::string& shownName,
                  SourceLoc includedFrom) {
-        std::error_code ec;
-        std::filesystem::path canon = std::filesystem::weakly_canonical(path, ec);
-        if (ec) canon = path;
-        std::ifstream in(path, std::ios::binary);
-        if (!in) {
-            if (includedFrom.line == 0)
-                sink_.errorInFile(shownName, "cannot open grammar file");
+        if (stopped_) return;
+        bool top = includedFrom.line == 0;
+        auto fail = [&](const std::string& why) {
+            if (top)
+                sink_.errorInFile(shownName, fmt::format("cannot open grammar file: {}", why));
             else
-                sink_.error(includedFrom, fmt::format("cannot open include file '{}'", shownName));
+                sink_.error(includedFrom,
+                            fmt::format("cannot open include file '{}': {}", shownName, why));
+        };
+        std::error_code ec;
+        std::filesystem::path canon =
+            std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
+        if (ec) canon = path;
+        if (!top && !includesAnywhere_ && !isInside(canon, folder_)) {
+            fail(
+                fmt::format("it is outside the grammar's folder {} (includes stay in it unless "
+                            "allowed: sylva expand --includes-anywhere)",
+                            folder_.string()));
             return;
         }
-        std::ostringstream ss;
-        ss << in.rdbuf();
-        runText(ss.str(), shownName, canon, includedFrom);
+        if (!top && ++includes_ > kMaxIncludes) {
+            sink_.error(includedFrom, fmt::format("more than {} #include directives followed "
+                                                  "(the include limit)",
+                                                  kMaxIncludes));
+            stopped_ = true;
+            return;
+        }
+        std::string text, why;
+        if (!readSourceFile(path, text, why)) {
+            fail(why);
+            return;
+        }
+        read_ += text.size();
+        if (read_ > kMaxPreprocessedBytes) {
+            std::string msg = fmt::format(
+                "the grammar and its includes are larger than the limit of {} MiB of text",
+                kMaxPreprocessedBytes >> 20);
+            if (top)
+                sink_.errorInFile(shownName, msg);
+            else
+                sink_.error(includedFrom, msg);
+            stopped_ = true;
+            return;
+        }
+        runText(text, shownName, canon, includedFrom);
     }
 
     void runText(std::string_view text, const std::string& shownName,
                  const std::filesystem::path& canonPath, SourceLoc includedFrom) {
+        if (stopped_) return;
+        // A UTF-8 byte-order mark is no part of the grammar.
+        if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
         if (std::find(stack_.begin(), stack_.end(), canonPath) != stack_.end()) {
             std::string chain;
             for (const auto& p : stack_) chain += p.filename().string() + " -> ";
@@ -128,10 +261,16 @@ public:
         }
         stack_.push_back(canonPath);
         auto fileIndex = static_cast<uint32_t>(out_.files.size());
-        out_.files.push_back({shownName, splitLines(text)});
+        // Lines of a file outside the grammar's folder (only read when allowed) are never
+        // echoed in an error: an error report must not show what such a file holds.
+        bool echo = includedFrom.line == 0 || isInside(canonPath, folder_);
+        out_.files.push_back({shownName, echo ? splitLines(text) : std::vector<std::string>{}});
         std::vector<LocText> lines = logicalLines(text, fileIndex);
         size_t conditionalDepth = conditionals_.size();
-        for (LocText& line : lines) processLine(line);
+        for (LocText& line : lines) {
+            if (stopped_) break;
+            processLine(line);
+        }
         if (conditionals_.size() > conditionalDepth) {
             sink_.error(conditionals_.back().loc, "#if without #endif");
             conditionals_.resize(conditionalDepth);
@@ -139,7 +278,7 @@ public:
         stack_.pop_back();
     }
 
-private:
+  private:
     struct Conditional {
         bool active;        // lines in this branch are kept
         bool parentActive;  // the enclosing region is kept
@@ -192,6 +331,7 @@ private:
                 ++i;
                 continue;
             }
+            if (c == '\r') c = '\n';  // a lone CR ends a line, as splitLines() counts
             if (inBlockComment) {
                 if (c == '*' && i + 1 < text.size() && text[i + 1] == '/') {
                     inBlockComment = false;
@@ -289,15 +429,20 @@ private:
         }
         if (!active()) return;
         LocText expanded;
-        std::set<std::string> disabled;
-        expand(line, 0, line.text.size(), disabled, expanded, 0);
+        std::vector<const Macro*> disabled;
+        expand(LocView{line.text, line.locs.data()}, 0, line.text.size(), disabled, expanded, 0);
+        if (stopped_) return;
+        if (out_.text.size() + expanded.text.size() > kMaxPreprocessedBytes) {
+            textLimit(line.locs.empty() ? SourceLoc{} : line.locs[0]);
+            return;
+        }
         out_.text += expanded.text;
         out_.locs.insert(out_.locs.end(), expanded.locs.begin(), expanded.locs.end());
     }
 
     static bool isDirectiveName(const std::string& n) {
-        static const char* names[] = {"define", "undef",  "include", "ifdef", "ifndef", "if",
-                                      "elif",   "else",   "endif",   "error", "pragma", "line"};
+        static const char* names[] = {"define", "undef", "include", "ifdef", "ifndef", "if",
+                                      "elif",   "else",  "endif",   "error", "pragma", "line"};
         return std::any_of(std::begin(names), std::end(names),
                            [&](const char* s) { return n == s; });
     }
@@ -358,6 +503,10 @@ private:
                 return;
             }
             std::string file = t.substr(b + 1, e - b - 1);
+            if (file.empty()) {
+                sink_.error(loc, "#include names no file");
+                return;
+            }
             std::filesystem::path base = stack_.back().parent_path();
             std::filesystem::path target = std::filesystem::path(file).is_absolute()
                                                ? std::filesystem::path(file)
@@ -410,15 +559,22 @@ private:
     // Expands macros in text[b, e) of `in`, appending to `out`. Function-like macro arguments
     // are expanded before substitution and the result is rescanned with the macro disabled,
     // as the C preprocessor does; expanded characters take the location of the macro name.
-    void expand(const LocText& in, size_t b, size_t e, std::set<std::string>& disabled,
+    void expand(const LocView& in, size_t b, size_t e, std::vector<const Macro*>& disabled,
                 LocText& out, int depth) {
         if (depth > 200) {
-            sink_.error(in.locs.empty() ? SourceLoc{} : in.locs[b], "macro expansion too deep");
+            sink_.error(in.text.empty() ? SourceLoc{} : in.at(b), "macro expansion too deep");
             return;
         }
-        const std::string& t = in.text;
+        std::string_view t = in.text;
         size_t i = b;
-        while (i < e) {
+        while (i < e && !stopped_) {
+            // Every expansion, intermediate ones included, counts against the text limit, so
+            // that a macro doubling itself 30 times stops at the limit instead of at 2 GB.
+            if (out_.text.size() + out.text.size() > kMaxPreprocessedBytes ||
+                expanded_ > 4 * kMaxPreprocessedBytes) {
+                textLimit(in.at(i));
+                return;
+            }
             char c = t[i];
             if (c == '"') {
                 size_t j = i + 1;
@@ -446,21 +602,22 @@ private:
                 continue;
             }
             if (!isIdentStart(c)) {
-                out.push(c, in.locs[i]);
+                out.push(c, in.at(i));
                 ++i;
                 continue;
             }
             size_t j = i;
             while (j < e && isIdentChar(t[j])) ++j;
-            std::string name = t.substr(i, j - i);
+            std::string_view name = t.substr(i, j - i);
             auto it = macros_.find(name);
-            if (it == macros_.end() || disabled.count(name)) {
+            if (it == macros_.end() ||
+                std::find(disabled.begin(), disabled.end(), &it->second) != disabled.end()) {
                 out.append(in, i, j);
                 i = j;
                 continue;
             }
             const Macro& m = it->second;
-            SourceLoc at = in.locs[i];
+            SourceLoc at = in.at(i);
             std::vector<LocText> args;
             size_t next = j;
             if (m.functionLike) {
@@ -503,72 +660,113 @@ private:
                 if (!(m.params.empty() && trimmed(a.text).empty())) args.push_back(std::move(a));
                 if (args.size() != m.params.size()) {
                     sink_.error(at, fmt::format("macro '{}' takes {} argument{}, given {}", name,
-                                                m.params.size(),
-                                                m.params.size() == 1 ? "" : "s", args.size()));
+                                                m.params.size(), m.params.size() == 1 ? "" : "s",
+                                                args.size()));
                     i = m2 + 1;
                     continue;
                 }
                 next = m2 + 1;
             }
-            // Substitute parameters in the body, then rescan with this macro disabled.
-            LocText body;
-            const std::string& bt = m.body;
-            size_t p = 0;
-            while (p < bt.size()) {
-                if (isIdentStart(bt[p]) && (p == 0 || !isIdentChar(bt[p - 1]))) {
-                    size_t q = p;
-                    while (q < bt.size() && isIdentChar(bt[q])) ++q;
-                    std::string word = bt.substr(p, q - p);
-                    auto pit = std::find(m.params.begin(), m.params.end(), word);
-                    if (pit != m.params.end()) {
-                        const LocText& a = args[static_cast<size_t>(pit - m.params.begin())];
-                        body.text += a.text;
-                        body.locs.insert(body.locs.end(), a.text.size(), at);
-                    } else {
-                        body.text += word;
-                        body.locs.insert(body.locs.end(), word.size(), at);
+            // Substitute parameters in the body (an object-like macro's body is used as it
+            // is), then rescan with this macro disabled.
+            std::string substituted;
+            if (m.functionLike) {
+                const std::string& bt = m.body;
+                size_t p = 0;
+                while (p < bt.size()) {
+                    if (isIdentStart(bt[p]) && (p == 0 || !isIdentChar(bt[p - 1]))) {
+                        size_t q = p;
+                        while (q < bt.size() && isIdentChar(bt[q])) ++q;
+                        std::string_view word = std::string_view(bt).substr(p, q - p);
+                        auto pit = std::find(m.params.begin(), m.params.end(), word);
+                        if (pit != m.params.end())
+                            substituted += args[static_cast<size_t>(pit - m.params.begin())].text;
+                        else
+                            substituted += word;
+                        p = q;
+                        continue;
                     }
-                    p = q;
-                    continue;
+                    if (isDigit(bt[p])) {
+                        size_t q = p + 1;
+                        while (q < bt.size() && (isIdentChar(bt[q]) || bt[q] == '.')) ++q;
+                        substituted.append(bt, p, q - p);
+                        p = q;
+                        continue;
+                    }
+                    substituted += bt[p];
+                    ++p;
+                    if (substituted.size() > kMaxPreprocessedBytes) break;
                 }
-                if (isDigit(bt[p])) {
-                    size_t q = p + 1;
-                    while (q < bt.size() && (isIdentChar(bt[q]) || bt[q] == '.')) ++q;
-                    body.text.append(bt, p, q - p);
-                    body.locs.insert(body.locs.end(), q - p, at);
-                    p = q;
-                    continue;
-                }
-                body.push(bt[p], at);
-                ++p;
             }
-            disabled.insert(name);
+            LocView body{m.functionLike ? std::string_view(substituted) : std::string_view(m.body),
+                         nullptr, at};
+            expanded_ += body.text.size();
+            disabled.push_back(&m);
             expand(body, 0, body.text.size(), disabled, out, depth + 1);
-            disabled.erase(name);
+            disabled.pop_back();
             i = next;
         }
     }
 
+    void textLimit(SourceLoc at) {
+        if (stopped_) return;
+        stopped_ = true;
+        sink_.error(at, fmt::format("the preprocessed text grows past the limit of {} MiB "
+                                    "(macro expansion or includes)",
+                                    kMaxPreprocessedBytes >> 20));
+    }
+
     Source& out_;
     DiagnosticSink& sink_;
-    std::map<std::string, Macro> macros_;
+    bool includesAnywhere_ = false;
+    std::filesystem::path folder_;
+    bool stopped_ = false;  // a limit was reached: read and expand nothing more
+    uint32_t includes_ = 0;
+    uint64_t read_ = 0;      // bytes of every file read
+    uint64_t expanded_ = 0;  // bytes of every macro body substituted
+    std::map<std::string, Macro, std::less<>> macros_;
     std::vector<std::filesystem::path> stack_;
     std::vector<Conditional> conditionals_;
 };
 
 }  // namespace
 
-void preprocessFile(const std::filesystem::path& path, Source& out, DiagnosticSink& sink) {
-    Preprocessor pp(out, sink);
+namespace {
+
+// After a limit, the text is incomplete: parsing it would only add errors that are not there.
+void dropText(Source& out) {
+    out.text.clear();
+    out.text.shrink_to_fit();
+    out.locs.clear();
+    out.locs.shrink_to_fit();
+}
+
+}  // namespace
+
+void preprocessFile(const std::filesystem::path& path, Source& out, DiagnosticSink& sink,
+                    bool includesAnywhere) {
+    Preprocessor pp(out, sink, includesAnywhere);
+    std::error_code ec;
+    pp.setFolder(std::filesystem::absolute(path, ec).parent_path());
     pp.runFile(path, path.string(), SourceLoc{});
+    if (pp.stopped()) dropText(out);
 }
 
 void preprocessString(std::string_view text, const std::string& name,
-                      const std::filesystem::path& includeDir, Source& out,
-                      DiagnosticSink& sink) {
-    Preprocessor pp(out, sink);
-    std::filesystem::path dir = includeDir.empty() ? std::filesystem::current_path() : includeDir;
+                      const std::filesystem::path& includeDir, Source& out, DiagnosticSink& sink,
+                      bool includesAnywhere) {
+    Preprocessor pp(out, sink, includesAnywhere);
+    std::error_code ec;
+    std::filesystem::path dir = includeDir.empty() ? std::filesystem::current_path(ec) : includeDir;
+    pp.setFolder(dir);
+    if (text.size() > kMaxSourceFileBytes) {
+        sink.errorInFile(name, fmt::format("it is larger than the limit of {} MiB for one "
+                                           "grammar file",
+                                           kMaxSourceFileBytes >> 20));
+        return;
+    }
     pp.runText(text, name, dir / "<memory>", SourceLoc{});
+    if (pp.stopped()) dropText(out);
 }
 
 }  // namespace sylva::lsys

@@ -27,7 +27,7 @@ struct Source {
 
 /// Collects errors as they are found, resolving locations against the source files.
 class DiagnosticSink {
-public:
+  public:
     explicit DiagnosticSink(const std::vector<SourceFile>* files) : files_(files) {}
     /// Records an error at `loc`.
     void error(SourceLoc loc, std::string message);
@@ -38,20 +38,24 @@ public:
     /// The errors, in the order found.
     std::vector<Diagnostic>& diagnostics() { return diagnostics_; }
 
-private:
+  private:
     const std::vector<SourceFile>* files_;
     std::vector<Diagnostic> diagnostics_;
 };
 
 /// Reads and preprocesses the file at `path` into `out` (cpp-like: #define with parameters,
 /// #undef, #include "file" relative to the including file, #ifdef/#ifndef/#else/#endif).
-/// `sink` must resolve against `out.files`.
-void preprocessFile(const std::filesystem::path& path, Source& out, DiagnosticSink& sink);
+/// `sink` must resolve against `out.files`. Includes must stay inside the grammar's folder
+/// unless `includesAnywhere`; every file read must be a regular text file (lsystem/limits.h
+/// gives the sizes).
+void preprocessFile(const std::filesystem::path& path, Source& out, DiagnosticSink& sink,
+                    bool includesAnywhere = false);
 
-/// Preprocesses in-memory text named `name` into `out`; includes resolve against `includeDir`.
+/// Preprocesses in-memory text named `name` into `out`; includes resolve against `includeDir`
+/// (the current directory when empty), which is also the folder they must stay in.
 void preprocessString(std::string_view text, const std::string& name,
-                      const std::filesystem::path& includeDir, Source& out,
-                      DiagnosticSink& sink);
+                      const std::filesystem::path& includeDir, Source& out, DiagnosticSink& sink,
+                      bool includesAnywhere = false);
 
 /// Levenshtein distance, for "did you mean" suggestions.
 size_t editDistance(std::string_view a, std::string_view b);

@@ -31,6 +31,7 @@ struct ExpandOptions {
     uint64_t maxModules = 50'000'000;
     std::optional<uint64_t> maxMemoryMiB;
     unsigned threads = 0;
+    bool includesAnywhere = false;
 };
 
 bool writeAll(const std::string& s) {
@@ -74,7 +75,9 @@ void printStats(const lsys::Grammar& g, const lsys::Derivation& d, const lsys::L
 int runExpand(const ExpandOptions& o) {
     using Clock = std::chrono::steady_clock;
     auto t0 = Clock::now();
-    std::optional<lsys::Grammar> grammar = loadGrammar(o.file);
+    lsys::ParseOptions parseOptions;
+    parseOptions.includesAnywhere = o.includesAnywhere;
+    std::optional<lsys::Grammar> grammar = loadGrammar(o.file, parseOptions);
     if (!grammar) return kExitInput;
     const lsys::Grammar& g = *grammar;
     auto t1 = Clock::now();
@@ -182,6 +185,9 @@ void addExpandCommand(CLI::App& app, std::function<int()>& run) {
                     "Memory limit for the string in MiB (default: 60% of available memory)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--threads", o->threads, "Worker threads (0: all cores; same result)");
+    cmd->add_flag("--includes-anywhere", o->includesAnywhere,
+                  "Let #include read files outside the grammar's folder (off: a shared "
+                  "grammar reads only its own folder)");
     cmd->callback([o, &run]() { run = [o]() { return runExpand(*o); }; });
 }
 

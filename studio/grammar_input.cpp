@@ -18,13 +18,41 @@ void printError(const std::string& where, const std::string& message) {
     std::fputs(fmt::format("{}: error: {}\n", where, message).c_str(), stderr);
 }
 
-std::optional<lsys::Grammar> loadGrammar(const std::string& file) {
+namespace {
+
+// What a path that is not a regular file is, for the message.
+std::string notAGrammar(const std::filesystem::file_status& st) {
+    switch (st.type()) {
+        case std::filesystem::file_type::directory:
+            return "a directory";
+        case std::filesystem::file_type::character:
+            return "a character device";
+        case std::filesystem::file_type::block:
+            return "a block device";
+        case std::filesystem::file_type::fifo:
+            return "a FIFO (named pipe)";
+        case std::filesystem::file_type::socket:
+            return "a socket";
+        default:
+            return "not a regular file";
+    }
+}
+
+}  // namespace
+
+std::optional<lsys::Grammar> loadGrammar(const std::string& file,
+                                         const lsys::ParseOptions& options) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(file, ec)) {
+    std::filesystem::file_status st = std::filesystem::status(file, ec);
+    if (!std::filesystem::exists(st)) {
         printError(file, "no such grammar file");
         return std::nullopt;
     }
-    lsys::Result<lsys::Grammar> parsed = lsys::parseGrammarFile(file);
+    if (!std::filesystem::is_regular_file(st)) {
+        printError(file, fmt::format("this is {}, not a grammar file", notAGrammar(st)));
+        return std::nullopt;
+    }
+    lsys::Result<lsys::Grammar> parsed = lsys::parseGrammarFile(file, options);
     if (!parsed.ok()) {
         printDiagnostics(parsed.diagnostics);
         std::fputs(fmt::format("{} error{} in {}\n", parsed.diagnostics.size(),

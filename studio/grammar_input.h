@@ -7,6 +7,7 @@
 
 #include "lsystem/diagnostic.h"
 #include "lsystem/grammar.h"
+#include "lsystem/parse.h"
 
 namespace sylva::studio {
 
@@ -17,7 +18,9 @@ void printDiagnostics(const std::vector<lsys::Diagnostic>& diagnostics);
 void printError(const std::string& where, const std::string& message);
 
 /// Parses the grammar file; on failure prints every error and a count, and returns nothing
-/// (the caller exits with kExitInput).
-std::optional<lsys::Grammar> loadGrammar(const std::string& file);
+/// (the caller exits with kExitInput). A name that is not a regular file is refused with
+/// what it is (a directory, a device, a FIFO) before anything is read.
+std::optional<lsys::Grammar> loadGrammar(const std::string& file,
+                                         const lsys::ParseOptions& options = {});
 
 }  // namespace sylva::studio

@@ -7,7 +7,12 @@
 #include "lsystem/limits.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iostream>
 #include <string>
 
 #include "lsystem/derive.h"
@@ -109,6 +114,173 @@ TEST(NestingLimit, TwentyThousandElseIfs) {
     ASSERT_FALSE(r.ok());
     ASSERT_EQ(r.diagnostics.size(), 1u);
     EXPECT_NE(r.diagnostics[0].message.find(kNestingMessage), std::string::npos);
+}
+
+// ---- the preprocessor: text size, includes, what is read ----------------------------------
+
+class PreprocessorLimits : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        dir_ = std::filesystem::temp_directory_path() /
+               ("sylva_limits_test_" + std::to_string(::getpid()));
+        std::filesystem::create_directories(dir_ / "grammar");
+    }
+    void TearDown() override { std::filesystem::remove_all(dir_); }
+    // Writes `text` to grammar/`name` (or to `name` beside the grammar folder when `outside`).
+    std::filesystem::path write(const std::string& name, const std::string& text,
+                                bool outside = false) {
+        std::filesystem::path p = (outside ? dir_ : dir_ / "grammar") / name;
+        std::ofstream(p, std::ios::binary) << text;
+        return p;
+    }
+    // The one error of parsing grammar/main.lsys holding `text`.
+    Diagnostic oneError(const std::string& text, bool anywhere = false) {
+        write("main.lsys", text);
+        ParseOptions o;
+        o.includesAnywhere = anywhere;
+        Result<Grammar> r = parseGrammarFile(dir_ / "grammar" / "main.lsys", o);
+        EXPECT_FALSE(r.ok());
+        EXPECT_EQ(r.diagnostics.size(), 1u);
+        if (r.diagnostics.empty()) return {};
+        for (const Diagnostic& d : r.diagnostics) std::cerr << formatDiagnostic(d);
+        return r.diagnostics[0];
+    }
+    std::filesystem::path dir_;
+};
+
+bool contains(const std::string& s, const std::string& part) {
+    return s.find(part) != std::string::npos;
+}
+
+TEST_F(PreprocessorLimits, DoublingMacrosStopAtTheTextLimit) {
+    // A30 would expand to 2^30 modules (2 GB of text): the expansion stops at the limit.
+    std::string text = "#define A0 F\n";
+    for (int i = 1; i <= 30; ++i)
+        text += "#define A" + std::to_string(i) + " A" + std::to_string(i - 1) + " A" +
+                std::to_string(i - 1) + "\n";
+    text += "axiom: A30\n";  // line 32, the macro name at column 8
+    Diagnostic d = oneError(text);
+    EXPECT_EQ(d.line, 32u);
+    EXPECT_EQ(d.col, 8u);
+    EXPECT_TRUE(contains(d.message, "preprocessed text grows past the limit of " +
+                                        std::to_string(kMaxPreprocessedBytes >> 20) + " MiB"))
+        << d.message;
+}
+
+TEST_F(PreprocessorLimits, IncludeDiamondStopsAtTheIncludeLimit) {
+    // Each of 40 files includes the next twice: 2^40 inclusions without a limit.
+    for (int i = 0; i < 40; ++i) {
+        std::string next = "f" + std::to_string(i + 1) + ".lsys";
+        write("f" + std::to_string(i) + ".lsys",
+              "#include \"" + next + "\"\n#include \"" + next + "\"\n");
+    }
+    write("f40.lsys", "F --> FF\n");
+    Diagnostic d = oneError("axiom: F\n#include \"f0.lsys\"\n");
+    EXPECT_TRUE(
+        contains(d.message, "more than " + std::to_string(kMaxIncludes) + " #include directives"))
+        << d.message;
+}
+
+TEST_F(PreprocessorLimits, IncludesStayInTheGrammarsFolder) {
+    write("secret.txt", "the first line of a private file\n", true);
+    Diagnostic d = oneError("axiom: F\n#include \"../secret.txt\"\n");
+    EXPECT_EQ(d.line, 2u);
+    EXPECT_TRUE(contains(d.message, "outside the grammar's folder")) << d.message;
+    EXPECT_TRUE(contains(d.message, "--includes-anywhere")) << d.message;
+    d = oneError("axiom: F\n#include \"" + (dir_ / "secret.txt").string() + "\"\n");
+    EXPECT_TRUE(contains(d.message, "outside the grammar's folder")) << d.message;
+}
+
+TEST_F(PreprocessorLimits, LinesOfFilesOutsideTheFolderAreNeverEchoed) {
+    // Allowed to read it, the error in it is reported without its text.
+    write("secret.txt", "the first line of a private file\n", true);
+    Diagnostic d = oneError("axiom: F\n#include \"../secret.txt\"\n", true);
+    EXPECT_EQ(d.file, "../secret.txt");
+    EXPECT_EQ(d.line, 1u);
+    EXPECT_EQ(d.lineText, "");
+    EXPECT_FALSE(contains(formatDiagnostic(d), "^")) << formatDiagnostic(d);
+}
+
+TEST_F(PreprocessorLimits, SubfoldersAreInsideTheFolder) {
+    std::filesystem::create_directories(dir_ / "grammar" / "sub");
+    write("sub/rules.lsys", "#include \"../more.lsys\"\n");
+    write("more.lsys", "F --> FF\n");
+    write("main.lsys", "axiom: F\n#include \"sub/rules.lsys\"\n");
+    Result<Grammar> r = parseGrammarFile(dir_ / "grammar" / "main.lsys");
+    ASSERT_TRUE(r.ok()) << formatDiagnostic(r.diagnostics[0]);
+    EXPECT_EQ(r.value->productions.productions.size(), 1u);
+}
+
+TEST_F(PreprocessorLimits, DevicesAreNotRead) {
+    Diagnostic d = oneError("axiom: F\n#include \"/dev/zero\"\n", true);
+    EXPECT_TRUE(contains(d.message,
+                         "cannot open include file '/dev/zero': it is a character "
+                         "device, not a regular file"))
+        << d.message;
+    d = oneError("axiom: F\n#include \"/dev/urandom\"\n", true);
+    EXPECT_TRUE(contains(d.message, "character device")) << d.message;
+}
+
+TEST_F(PreprocessorLimits, FifoIsRefusedWithoutBlocking) {
+    ASSERT_EQ(::mkfifo((dir_ / "grammar" / "pipe").c_str(), 0600), 0);
+    Diagnostic d = oneError("axiom: F\n#include \"pipe\"\n");
+    EXPECT_TRUE(contains(d.message, "it is a FIFO (named pipe), not a regular file")) << d.message;
+}
+
+TEST_F(PreprocessorLimits, DirectoryAndEmptyNameAreErrors) {
+    std::filesystem::create_directories(dir_ / "grammar" / "sub");
+    Diagnostic d = oneError("axiom: F\n#include \"sub\"\n");
+    EXPECT_TRUE(contains(d.message, "it is a directory")) << d.message;
+    d = oneError("axiom: F\n#include \"\"\n");
+    EXPECT_EQ(d.line, 2u);
+    EXPECT_TRUE(contains(d.message, "#include names no file")) << d.message;
+}
+
+TEST_F(PreprocessorLimits, ProcSelfMemIsAnError) {
+    Diagnostic d = oneError("axiom: F\n#include \"/proc/self/mem\"\n", true);
+    EXPECT_TRUE(contains(d.message, "cannot open include file '/proc/self/mem': cannot read it"))
+        << d.message;
+}
+
+TEST_F(PreprocessorLimits, BinaryAndOversizedFilesAreRefused) {
+    write("binary.lsys", std::string("F --> FF\n\0\x01\x02", 12));
+    Diagnostic d = oneError("axiom: F\n#include \"binary.lsys\"\n");
+    EXPECT_TRUE(contains(d.message, "not a text file (a NUL byte at offset 9)")) << d.message;
+    write("big.lsys", std::string(kMaxSourceFileBytes + 1, '\n'));
+    d = oneError("axiom: F\n#include \"big.lsys\"\n");
+    EXPECT_TRUE(contains(d.message, "larger than the limit of " +
+                                        std::to_string(kMaxSourceFileBytes >> 20) + " MiB"))
+        << d.message;
+}
+
+TEST(SourceText, ByteOrderMarkIsSkipped) {
+    Result<Grammar> r = parseGrammarString(
+        "\xEF\xBB\xBF"
+        "axiom: F\nF --> FF\n",
+        "bom.lsys");
+    ASSERT_TRUE(r.ok()) << r.diagnostics[0].message;
+    // Columns count from after the mark: `q` is the 12th character of line 1.
+    r = parseGrammarString(
+        "\xEF\xBB\xBF"
+        "axiom: A(1+q)\n",
+        "bom.lsys");
+    ASSERT_EQ(r.diagnostics.size(), 1u);
+    EXPECT_EQ(r.diagnostics[0].line, 1u);
+    EXPECT_EQ(r.diagnostics[0].col, 12u);
+    EXPECT_EQ(r.diagnostics[0].lineText, "axiom: A(1+q)");
+}
+
+TEST(SourceText, CarriageReturnOnlyLinesAreLines) {
+    Result<Grammar> r = parseGrammarString("axiom: F\rF --> FF\r", "mac.lsys");
+    ASSERT_TRUE(r.ok()) << r.diagnostics[0].message;
+    Result<LString> s = derive(*r.value, DeriveOptions{.steps = 2});
+    ASSERT_TRUE(s.ok());
+    EXPECT_EQ(toText(*s.value, *r.value), "FFFF");
+    r = parseGrammarString("axiom: F\rF --> FF\rF --> G(q)\r", "mac.lsys");
+    ASSERT_EQ(r.diagnostics.size(), 1u);
+    EXPECT_EQ(r.diagnostics[0].line, 3u);
+    EXPECT_EQ(r.diagnostics[0].col, 9u);
+    EXPECT_EQ(r.diagnostics[0].lineText, "F --> G(q)");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -103,6 +104,63 @@ TEST_F(ExpandCli, MissingFileIsAnErrorNamingTheFile) {
     EXPECT_EQ(r.exitCode, 2) << r.err;
     EXPECT_EQ(r.out, "");
     EXPECT_NE(r.err.find("no_such_grammar.lsys"), std::string::npos) << r.err;
+}
+
+// ---- hostile input: limits reached are input errors (exit 2) naming the limit ----------------
+
+TEST_F(ExpandCli, DeeplyNestedExpressionIsAnInputErrorNotACrash) {
+    // 10,000 parentheses: the 257th nesting level starts at column 10 + 256 (see
+    // tests/lsystem/limits_test.cpp for the count).
+    const std::string file = write(
+        "deep.lsys", "axiom: A(" + std::string(10000, '(') + "1" + std::string(10000, ')') + ")\n");
+    const RunResult r = sylva({"expand", file});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_NE(r.err.find(file + ":1:266: error: expressions and blocks nested more than 256 "
+                                "levels deep (the nesting limit)"),
+              std::string::npos)
+        << r.err.substr(0, 400);
+}
+
+TEST_F(ExpandCli, DoublingMacrosAreAnInputErrorNamingTheTextLimit) {
+    std::string text = "#define A0 F\n";
+    for (int i = 1; i <= 29; ++i)
+        text += "#define A" + std::to_string(i) + " A" + std::to_string(i - 1) + " A" +
+                std::to_string(i - 1) + "\n";
+    const std::string file = write("bomb.lsys", text + "axiom: A29\n");
+    const RunResult r = sylva({"expand", file});
+    EXPECT_EQ(r.exitCode, 2) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_NE(r.err.find(file + ":31:8: error: the preprocessed text grows past the limit of 16 "
+                                "MiB"),
+              std::string::npos)
+        << r.err.substr(0, 400);
+}
+
+TEST_F(ExpandCli, DeviceDirectoryAndFifoSayWhatTheyAre) {
+    RunResult r = sylva({"expand", "/dev/null"});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_EQ(r.err, "/dev/null: error: this is a character device, not a grammar file\n");
+    r = sylva({"expand", dir_.string()});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_EQ(r.err, dir_.string() + ": error: this is a directory, not a grammar file\n");
+    const std::string fifo = (dir_ / "pipe").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    r = sylva({"expand", fifo});  // returns at once: nothing opens the FIFO
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_EQ(r.err, fifo + ": error: this is a FIFO (named pipe), not a grammar file\n");
+}
+
+TEST_F(ExpandCli, IncludesOutsideTheGrammarsFolderNeedTheOption) {
+    write("rules.lsys", "F --> FF\n");
+    fs::create_directories(dir_ / "g");
+    const std::string file = write("g/main.lsys", "axiom: F\n#include \"../rules.lsys\"\n");
+    RunResult r = sylva({"expand", file, "-n", "1"});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_NE(r.err.find("outside the grammar's folder"), std::string::npos) << r.err;
+    r = sylva({"expand", file, "-n", "1", "--includes-anywhere"});
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(r.out, "FF\n");
 }
 
 }  // namespace
