@@ -10,6 +10,12 @@ namespace {
 constexpr float kPi = 3.14159265358979f;
 const glm::vec3 kBoneAxis(0, 1, 0);
 
+// q / |q| with one division (GLM divides each component).
+inline glm::quat unitQuat(glm::quat q) {
+    const float k = 1 / std::sqrt(glm::dot(q, q));
+    return {q.w * k, q.x * k, q.y * k, q.z * k};
+}
+
 // The smallest rotation taking unit vector u to unit vector v (half-angle construction: the
 // quaternion (1 + u.v, u x v) normalised). Opposite vectors turn by pi about an axis normal to u.
 glm::quat rotationBetweenUnit(glm::vec3 u, glm::vec3 v) {
@@ -21,7 +27,7 @@ glm::quat rotationBetweenUnit(glm::vec3 u, glm::vec3 v) {
         return {0, axis.x, axis.y, axis.z};
     }
     const glm::vec3 c = glm::cross(u, v);
-    return glm::normalize(glm::quat(1 + d, c.x, c.y, c.z));
+    return unitQuat(glm::quat(1 + d, c.x, c.y, c.z));
 }
 
 // exp of a rotation vector: the turn by |w| about w / |w|.
@@ -30,6 +36,47 @@ glm::quat rotationFromVector(glm::vec3 w) {
     if (angle < 1e-8f) return glm::normalize(glm::quat(1, 0.5f * w.x, 0.5f * w.y, 0.5f * w.z));
     const float s = std::sin(0.5f * angle) / angle;
     return {std::cos(0.5f * angle), s * w.x, s * w.y, s * w.z};
+}
+
+// The turn by about |w| about w / |w|, without trigonometry: (1, w / 2) normalised turns by
+// 2 atan(|w| / 2) = |w| (1 - |w|^2 / 12 + ...), within 2% for the steps of at most 0.5 rad the
+// gradient solvers take, which only scales their step.
+glm::quat turnFromVector(glm::vec3 w) {
+    return unitQuat(glm::quat(1, 0.5f * w.x, 0.5f * w.y, 0.5f * w.z));
+}
+
+// Joint limits as cosines and sines of the half angles (swing, then twist), so that testing and
+// clamping a rotation needs no trigonometry: a unit quaternion with w >= 0 turns by more than a
+// when w < cos(a / 2).
+glm::vec4 halfAngles(const JointLimits& limits) {
+    return {std::cos(0.5f * limits.swing), std::sin(0.5f * limits.swing),
+            std::cos(0.5f * limits.twist), std::sin(0.5f * limits.twist)};
+}
+
+// clampToLimits with the half angles precomputed.
+glm::quat clampHalf(glm::quat q, glm::vec4 half) {
+    if (half.x <= 0 && half.z <= 0) return q;  // both limits pi: free
+    if (q.w < 0) q = -q;
+    // Swing-twist about +Y: twist = (w, 0, y, 0) normalised, swing = q twist^-1 (no y part).
+    const float tn = std::sqrt(q.w * q.w + q.y * q.y);
+    glm::quat twist = tn > 1e-9f ? glm::quat(q.w / tn, 0, q.y / tn, 0) : glm::quat(1, 0, 0, 0);
+    glm::quat swing = q * glm::conjugate(twist);
+    bool changed = false;
+    if (twist.w < half.z) {
+        twist = glm::quat(half.z, 0, std::copysign(half.w, twist.y), 0);
+        changed = true;
+    }
+    if (swing.w < 0) swing = -swing;
+    if (swing.w < half.x) {
+        const glm::vec3 axis(swing.x, swing.y, swing.z);
+        const float s = glm::length(axis);
+        if (s > 0) {
+            const glm::vec3 v = (half.y / s) * axis;
+            swing = glm::quat(half.x, v.x, v.y, v.z);
+            changed = true;
+        }
+    }
+    return changed ? unitQuat(swing * twist) : q;
 }
 
 // q^m for m in [0, 1]: the same axis, m times the angle (slerp from the identity).
@@ -79,7 +126,7 @@ struct Chain {
     // world[k] and the positions beyond k are not updated.
     glm::quat setJoint(size_t k, glm::quat q) {
         const glm::quat frameK = jointFrame(k);
-        const glm::quat clamped = clampToLimits(glm::normalize(q), w.limits[k]);
+        const glm::quat clamped = clampHalf(glm::normalize(q), w.limits[k]);
         const glm::quat turn = frameK * clamped * glm::conjugate(w.world[k]);
         w.local[k] = clamped;
         return turn;
@@ -98,9 +145,9 @@ struct Chain {
         const glm::quat frameK = jointFrame(k);
         const glm::vec3 want = glm::conjugate(frameK) * aim;
         const glm::vec3 have = w.local[k] * kBoneAxis;
-        w.local[k] = clampToLimits(
-            glm::normalize(rotationBetweenUnit(glm::normalize(have), want) * w.local[k]),
-            w.limits[k]);
+        w.local[k] =
+            clampHalf(glm::normalize(rotationBetweenUnit(glm::normalize(have), want) * w.local[k]),
+                      w.limits[k]);
         forward(k);
     }
 
@@ -165,11 +212,12 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
             w.position[0] = apply(parentWorld, base);
         else
             w.offset[k - 1] = base;
-        w.limits[k] = rig.limits[b];
+        w.limits[k] = halfAngles(rig.limits[b]);
         const float stiffness = rig.stiffness[b];
-        w.mobility[k] = stiffness > 0 && options.stiffnessExponent != 0
-                            ? std::pow(minStiffness / stiffness, options.stiffnessExponent)
-                            : 1.0f;
+        const float e = options.stiffnessExponent;
+        w.mobility[k] = !(stiffness > 0) || e == 0 ? 1.0f
+                        : e == 1                   ? minStiffness / stiffness
+                                                   : std::pow(minStiffness / stiffness, e);
     }
     w.offset[n - 1] = glm::vec3(0, rig.length[chain[n - 1]], 0);
     for (size_t k = 0; k + 1 < n; ++k) w.childAxis[k] = w.frame[k + 1] * kBoneAxis;
@@ -228,8 +276,7 @@ void applyTurns(Chain& c, float maxStep) {
     float largest = 0;
     for (size_t k = 0; k < c.active; ++k) largest = std::max(largest, glm::length(c.w.scratch[k]));
     const float shrink = largest > maxStep ? maxStep / largest : 1.0f;
-    for (size_t k = 0; k < c.active; ++k)
-        c.turnJoint(k, rotationFromVector(shrink * c.w.scratch[k]));
+    for (size_t k = 0; k < c.active; ++k) c.turnJoint(k, turnFromVector(shrink * c.w.scratch[k]));
     c.forward(0);
 }
 
@@ -317,17 +364,16 @@ bool stepDampedLeastSquares(Chain& c, float lambda, float maxStep) {
 }
 
 // Turns joint k (its parent's world rotation current) so that its bone's offset points along
-// `direction` (unit), by the smallest turn scaled by `mobility`, within limits; then updates
-// world[k] and position[k + 1].
-void pointJoint(Chain& c, size_t k, glm::vec3 direction, float mobility) {
+// `direction` (unit), by the smallest turn, within limits; then updates world[k] and
+// position[k + 1].
+void pointJoint(Chain& c, size_t k, glm::vec3 direction) {
     IkWorkspace& w = c.w;
     const glm::quat frameK = c.jointFrame(k);
-    const glm::quat current = frameK * w.local[k];
     if (w.length[k] > 0) {
-        const glm::vec3 have = glm::normalize(current * w.offset[k]);
-        const glm::quat r = scaleRotation(rotationBetweenUnit(have, direction), mobility);
-        w.local[k] =
-            clampToLimits(glm::normalize(glm::conjugate(frameK) * r * current), w.limits[k]);
+        // In the joint's frame: the bone's direction there, and the one wanted.
+        const glm::vec3 have = (w.scale[k] / w.length[k]) * (w.local[k] * w.offset[k]);
+        const glm::vec3 want = glm::conjugate(frameK) * direction;
+        w.local[k] = clampHalf(unitQuat(rotationBetweenUnit(have, want) * w.local[k]), w.limits[k]);
     }
     w.world[k] = frameK * w.local[k];
     w.position[k + 1] = w.position[k] + w.scale[k] * (w.world[k] * w.offset[k]);
@@ -338,7 +384,7 @@ void pointJoint(Chain& c, size_t k, glm::vec3 direction, float mobility) {
 // the straight chain is where the tip-to-target distance is least.
 void straighten(Chain& c) {
     const glm::vec3 direction = glm::normalize(c.target - c.w.position[0]);
-    for (size_t k = 0; k < c.active; ++k) pointJoint(c, k, direction, 1.0f);
+    for (size_t k = 0; k < c.active; ++k) pointJoint(c, k, direction);
     c.forward(c.active);
 }
 
@@ -366,24 +412,37 @@ bool stepFabrik(Chain& c, bool reachable) {
             placed[k] = w.position[k];
             continue;
         }
-        // Bone k, from its base toward joint k + 1: a stiff bone keeps part of its direction
-        // here as in the forward pass, so that the flexible bones take up the bending.
-        const glm::vec3 was = glm::normalize(w.world[k] * w.offset[k]);
-        glm::vec3 direction =
-            scaleRotation(rotationBetweenUnit(was, -back / len), w.mobility[k]) * was;
+        // Bone k, from its base toward joint k + 1. A stiff bone keeps part of its direction: it
+        // moves m of the chord toward the new one (normalised), so that the flexible bones
+        // take up the bending.
+        const glm::vec3 was = (w.position[k + 1] - w.position[k]) / w.length[k];
+        glm::vec3 direction = -back / len;
+        const float m = w.mobility[k];
+        if (m < 1) {
+            const glm::vec3 blend = was + m * (direction - was);
+            const float bl = glm::length(blend);
+            if (bl > 1e-6f) direction = blend / bl;
+        }
         // The backward pass honours the swing limit of joint k + 1 (Aristidou & Lasenby 2011,
         // section 4.1, in the simple form of a cone): the bone after joint k + 1 may leave the
         // cone's axis, which is bone k's rest direction for its child carried along with bone
         // k, by at most that joint's swing. When it would, bone k is turned toward it instead.
-        if (k + 1 < c.active && w.limits[k + 1].swing < kPi && w.length[k + 1] > 0) {
+        const glm::vec4 cone = w.limits[k + 1];
+        if (k + 1 < c.active && cone.x > 0 && w.length[k + 1] > 0) {
             const glm::vec3 next = glm::normalize(placed[k + 2] - placed[k + 1]);
             const glm::quat carry = rotationBetweenUnit(was, direction);
             const glm::vec3 axis = carry * (w.world[k] * w.childAxis[k]);
-            const float excess = angleBetween(axis, next) - w.limits[k + 1].swing;
-            if (excess > 0) {
+            // Outside the cone when the angle exceeds the swing limit s: cos < cos s. Then turn
+            // by (angle - s) about axis x next: the arc to `next`, less a turn by s back.
+            if (glm::dot(axis, next) < cone.x * cone.x - cone.y * cone.y) {
                 const glm::vec3 normal = glm::cross(axis, next);
                 const float nl = glm::length(normal);
-                if (nl > 1e-9f) direction = rotationFromVector((excess / nl) * normal) * direction;
+                if (nl > 1e-9f) {
+                    const glm::vec3 back = (-cone.y / nl) * normal;
+                    const glm::quat excess =
+                        rotationBetweenUnit(axis, next) * glm::quat(cone.x, back.x, back.y, back.z);
+                    direction = excess * direction;
+                }
             }
         }
         placed[k] = placed[k + 1] - w.length[k] * direction;
@@ -391,10 +450,8 @@ bool stepFabrik(Chain& c, bool reachable) {
     for (size_t k = 0; k < c.active; ++k) {
         const glm::vec3 toward = placed[k + 1] - w.position[k];
         const float len = glm::length(toward);
-        if (len > 1e-12f)
-            pointJoint(c, k, toward / len, 1.0f);
-        else
-            pointJoint(c, k, glm::vec3(0), 0.0f);
+        pointJoint(c, k,
+                   len > 1e-12f ? toward / len : (w.position[k + 1] - w.position[k]) / w.length[k]);
     }
     c.forward(c.active);
     return false;
@@ -427,13 +484,18 @@ bool stepFiniteDifference(Chain& c, FiniteDifferenceState& state, float h, float
     IkWorkspace& w = c.w;
     const float f0 = 0.5f * c.effectorError() * c.effectorError();
     const glm::vec3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    glm::quat probePlus[3], probeMinus[3];
+    for (int a = 0; a < 3; ++a) {
+        probePlus[a] = rotationFromVector(h * axes[a]);
+        probeMinus[a] = rotationFromVector(-h * axes[a]);
+    }
     for (size_t k = 0; k < c.active; ++k) {
         const glm::quat frameK = c.jointFrame(k);
         const glm::quat inverseFrame = glm::conjugate(frameK);
         glm::vec3 g;
         for (int a = 0; a < 3; ++a) {
-            const glm::quat plus = inverseFrame * rotationFromVector(h * axes[a]) * w.world[k];
-            const glm::quat minus = inverseFrame * rotationFromVector(-h * axes[a]) * w.world[k];
+            const glm::quat plus = inverseFrame * probePlus[a] * w.world[k];
+            const glm::quat minus = inverseFrame * probeMinus[a] * w.world[k];
             g[a] = 0.25f * (squaredErrorWith(c, k, plus) - squaredErrorWith(c, k, minus)) / h;
         }
         w.gradient[k] = g;
@@ -458,29 +520,7 @@ bool stepFiniteDifference(Chain& c, FiniteDifferenceState& state, float h, float
 }  // namespace
 
 glm::quat clampToLimits(glm::quat q, const JointLimits& limits) {
-    if (limits.swing >= kPi && limits.twist >= kPi) return q;
-    if (q.w < 0) q = -q;
-    // Swing-twist about +Y: twist = (w, 0, y, 0) normalised, swing = q twist^-1 (no y part).
-    const float tn = std::sqrt(q.w * q.w + q.y * q.y);
-    glm::quat twist = tn > 1e-9f ? glm::quat(q.w / tn, 0, q.y / tn, 0) : glm::quat(1, 0, 0, 0);
-    glm::quat swing = q * glm::conjugate(twist);
-    bool changed = false;
-    const float twistAngle = 2 * std::atan2(twist.y, twist.w);
-    if (std::abs(twistAngle) > limits.twist) {
-        const float half = 0.5f * std::copysign(limits.twist, twistAngle);
-        twist = glm::quat(std::cos(half), 0, std::sin(half), 0);
-        changed = true;
-    }
-    if (swing.w < 0) swing = -swing;
-    const glm::vec3 axis(swing.x, swing.y, swing.z);
-    const float s = glm::length(axis);
-    if (2 * std::atan2(s, swing.w) > limits.swing && s > 0) {
-        const float half = 0.5f * limits.swing;
-        const glm::vec3 v = (std::sin(half) / s) * axis;
-        swing = glm::quat(std::cos(half), v.x, v.y, v.z);
-        changed = true;
-    }
-    return changed ? glm::normalize(swing * twist) : q;
+    return clampHalf(q, halfAngles(limits));
 }
 
 IkResult solveIk(IkMethod method, const Rig& rig, std::span<const uint32_t> chain,

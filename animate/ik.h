@@ -95,17 +95,18 @@ struct IkResult {
 /// Scratch memory of a solver, reused across solves: after the first solve of a chain of a
 /// given length, solving again allocates nothing. One workspace per thread.
 struct IkWorkspace {
-    std::vector<glm::quat> local;      ///< the joints' rotations (Pose::rotation) being solved
-    std::vector<glm::quat> frame;      ///< restLocal rotation of each bone
-    std::vector<glm::quat> world;      ///< world rotation of each bone
-    std::vector<glm::vec3> offset;     ///< base of the next bone (tip for the last), bone frame
-    std::vector<float> scale;          ///< world scale of each bone
-    std::vector<glm::vec3> position;   ///< world base of each bone, then the tip: size()+1
-    std::vector<glm::vec3> scratch;    ///< per bone (FABRIK positions, JT/DLS turns)
-    std::vector<glm::vec3> gradient;   ///< per bone, three angles (FiniteDifference)
-    std::vector<glm::quat> saved;      ///< per bone (FiniteDifference's rejected steps)
-    std::vector<float> mobility;       ///< per bone, see the file comment
-    std::vector<JointLimits> limits;   ///< per bone
+    std::vector<glm::quat> local;     ///< the joints' rotations (Pose::rotation) being solved
+    std::vector<glm::quat> frame;     ///< restLocal rotation of each bone
+    std::vector<glm::quat> world;     ///< world rotation of each bone
+    std::vector<glm::vec3> offset;    ///< base of the next bone (tip for the last), bone frame
+    std::vector<float> scale;         ///< world scale of each bone
+    std::vector<glm::vec3> position;  ///< world base of each bone, then the tip: size()+1
+    std::vector<glm::vec3> scratch;   ///< per bone (FABRIK positions, JT/DLS turns)
+    std::vector<glm::vec3> gradient;  ///< per bone, three angles (FiniteDifference)
+    std::vector<glm::quat> saved;     ///< per bone (FiniteDifference's rejected steps)
+    std::vector<float> mobility;      ///< per bone, see the file comment
+    /// per bone: cos and sin of half the swing limit, then of half the twist limit
+    std::vector<glm::vec4> limits;
     std::vector<float> length;         ///< per bone, world length of `offset`
     std::vector<glm::vec3> childAxis;  ///< per bone, the next bone's rest direction, bone frame
 };
