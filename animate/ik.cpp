@@ -193,6 +193,7 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
     fit(w.limits, n);
     fit(w.length, n);
     fit(w.childAxis, n);
+    fit(w.coneSafe, n);
     c.n = n;
 
     const int32_t parent = rig.parent[chain[0]];
@@ -212,7 +213,6 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
             w.position[0] = apply(parentWorld, base);
         else
             w.offset[k - 1] = base;
-        w.limits[k] = halfAngles(rig.limits[b]);
         const float stiffness = rig.stiffness[b];
         const float e = options.stiffnessExponent;
         w.mobility[k] = !(stiffness > 0) || e == 0 ? 1.0f
@@ -222,6 +222,22 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
     w.offset[n - 1] = glm::vec3(0, rig.length[chain[n - 1]], 0);
     for (size_t k = 0; k + 1 < n; ++k) w.childAxis[k] = w.frame[k + 1] * kBoneAxis;
     w.childAxis[n - 1] = kBoneAxis;
+    // The limits' half-angle cosines and the cone bounds cost trigonometry: computed again only
+    // for bones whose limits or rest bend differ from the last solve with this workspace.
+    for (size_t k = 0; k < n; ++k) {
+        const JointLimits& limits = rig.limits[chain[k]];
+        const float nextSwing = k + 1 < n ? rig.limits[chain[k + 1]].swing : kPi;
+        const float offsetLength = glm::length(w.offset[k]);
+        const float bendCos =
+            offsetLength > 0 ? glm::dot(w.childAxis[k], w.offset[k]) / offsetLength : 1.0f;
+        const glm::vec4 key(limits.swing, limits.twist, nextSwing, bendCos);
+        if (k < w.constantsKey.size() && w.constantsKey[k] == key) continue;
+        fit(w.constantsKey, k + 1);
+        w.constantsKey[k] = key;
+        w.limits[k] = halfAngles(limits);
+        const float bend = std::acos(std::clamp(bendCos, -1.0f, 1.0f));
+        w.coneSafe[k] = nextSwing >= kPi ? -2.0f : std::cos(std::max(0.0f, nextSwing - bend));
+    }
     for (size_t k = 0; k < n; ++k) w.length[k] = w.scale[k] * glm::length(w.offset[k]);
     return true;
 }
@@ -427,9 +443,14 @@ bool stepFabrik(Chain& c, bool reachable) {
         // section 4.1, in the simple form of a cone): the bone after joint k + 1 may leave the
         // cone's axis, which is bone k's rest direction for its child carried along with bone
         // k, by at most that joint's swing. When it would, bone k is turned toward it instead.
-        const glm::vec4 cone = w.limits[k + 1];
-        if (k + 1 < c.active && cone.x > 0 && w.length[k + 1] > 0) {
-            const glm::vec3 next = glm::normalize(placed[k + 2] - placed[k + 1]);
+        const bool hasNext = k + 1 < c.active && w.length[k + 1] > 0;
+        const glm::vec4 cone = hasNext ? w.limits[k + 1] : glm::vec4(-1, 0, -1, 0);
+        // The bone after joint k + 1 (the backward pass put its ends its length apart).
+        const glm::vec3 next =
+            hasNext ? (placed[k + 2] - placed[k + 1]) / w.length[k + 1] : direction;
+        // The cone's axis is `bend` from bone k's direction, so within swing - bend of it the
+        // bone after is inside the cone for sure; only beyond is the axis needed.
+        if (cone.x > 0 && glm::dot(direction, next) < w.coneSafe[k]) {
             const glm::quat carry = rotationBetweenUnit(was, direction);
             const glm::vec3 axis = carry * (w.world[k] * w.childAxis[k]);
             // Outside the cone when the angle exceeds the swing limit s: cos < cos s. Then turn

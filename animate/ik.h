@@ -109,6 +109,10 @@ struct IkWorkspace {
     std::vector<glm::vec4> limits;
     std::vector<float> length;         ///< per bone, world length of `offset`
     std::vector<glm::vec3> childAxis;  ///< per bone, the next bone's rest direction, bone frame
+    std::vector<float> coneSafe;       ///< per bone, cos(next swing limit - rest bend to next)
+    /// per bone, what `limits` and `coneSafe` were computed from (swing, twist, next swing, cosine
+    /// of the rest bend): a later solve recomputes them only where this differs
+    std::vector<glm::vec4> constantsKey;
 };
 
 /// Solves with `method`: reads the chain's current rotations from `pose` as the starting point
