@@ -210,6 +210,14 @@ TEST_P(IkSolver, NeverExceedsTightLimits) {
     IkWorkspace work;
     IkOptions options;
     options.maxIterations = 100;
+    {
+        // The workspace first serves the same chain without limits: what it keeps of that
+        // solve must not leak into the limited ones.
+        Rig free = rig;
+        for (auto& l : free.limits) l = JointLimits{};
+        Pose pose = Pose::identity(free.size());
+        solveIk(method, free, chain, {glm::vec3(1, 0.5f, 0), {}}, options, pose, work);
+    }
     for (int t = 0; t < 50; ++t) {
         const glm::vec3 target = 1.8f * glm::vec3(u(rng), u(rng), u(rng));
         Pose pose = Pose::identity(rig.size());
