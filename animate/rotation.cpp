@@ -239,9 +239,15 @@ float angleBetween(const glm::quat& a, const glm::quat& b) {
 SlerpArc SlerpArc::between(const glm::quat& a, const glm::quat& b) {
     SlerpArc arc;
     arc.a = a;
-    arc.b = glm::dot(a, b) < 0 ? -b : b;
-    arc.angle = 2 * std::atan2(glm::length(arc.a - arc.b), glm::length(arc.a + arc.b));
-    arc.invSin = arc.angle < 1e-6f ? 0.0f : 1 / std::sin(arc.angle);
+    float d = glm::dot(a, b);
+    const glm::quat end = d < 0 ? -b : b;
+    d = std::abs(d);
+    const glm::quat r = end - a * d;  // |r| = sin(phi)
+    const float s = glm::length(r);
+    if (s > 0) {
+        arc.angle = std::atan2(s, d);
+        arc.e = r * (1 / s);
+    }
     return arc;
 }
 

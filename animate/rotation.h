@@ -101,31 +101,31 @@ double angleBetween(const glm::dquat& a, const glm::dquat& b);
 float angleBetween(const glm::quat& a, const glm::quat& b);
 
 /// A slerp with its arc precomputed, for evaluating one arc at many u (the tracks' segments):
-///   slerp(a, b; u) = (sin((1 - u) phi) a + sin(u phi) b) / sin(phi)   (Shoemake 1985),
-/// b taken on a's hemisphere (the shorter arc) and phi = 2 atan2(|a - b|, |a + b|), the arc
-/// angle on the unit sphere of R^4 (half the rotation angle between them).
+///   slerp(a, b; u) = (sin((1 - u) phi) a + sin(u phi) b) / sin(phi)   (Shoemake 1985)
+///                  = cos(u phi) a + sin(u phi) e,   e = (b - cos(phi) a) / sin(phi),
+/// the second form (e the unit quaternion orthogonal to a in the plane of a and b) costing one
+/// sine-cosine pair a point. b is taken on a's hemisphere (the shorter arc); with d = a·b and
+/// the orthogonal part r = b - d a, |r| = sin(phi), so phi = atan2(|r|, d) (every digit for close
+/// keys, unlike acos(d)) and e = r / |r|. For close keys e carries an error of ~1e-7 / phi along
+/// a, which sin(u phi) scales back to ~1e-7: no lerp fallback is needed; equal keys give e = 0.
 struct SlerpArc {
     glm::quat a{1, 0, 0, 0};  ///< start (u = 0)
-    glm::quat b{1, 0, 0, 0};  ///< end (u = 1), on a's hemisphere
+    glm::quat e{0, 0, 0, 0};  ///< unit, orthogonal to a, toward b (0 when a = b)
     float angle = 0;          ///< phi, in [0, pi/2]
-    float invSin = 0;         ///< 1 / sin(phi); 0 when phi < 1e-6 (then a normalised lerp)
 
     /// The arc from a to b, the shorter way.
     static SlerpArc between(const glm::quat& a, const glm::quat& b);
-    /// The point at u of the arc.
+    /// The point at u of the arc (u = 1: b to rounding).
     glm::quat at(float u) const {
-        if (invSin == 0) return glm::normalize(a * (1 - u) + b * u);
-        return a * (std::sin((1 - u) * angle) * invSin) + b * (std::sin(u * angle) * invSin);
+        const float x = u * angle;
+        return a * std::cos(x) + e * std::sin(x);
     }
 };
 
 /// Spherical linear interpolation along the shorter arc: at u = 0 a, at u = 1 b (or -b), at
-/// constant angular velocity in u; nearly equal keys fall back to a normalised lerp. u outside
-/// [0, 1] extrapolates along the same great circle. The same formula as GLM's slerp (which
-/// also takes the shorter arc) through SlerpArc, so that the tracks, which precompute one arc
-/// per segment, and single calls agree; the arc angle comes from atan2, which holds every
-/// digit for close keys where acos(dot) keeps about half (harmless for slerp's uniformity, whose
-/// sensitivity to the angle is O(angle²), but not for angleBetween-style uses).
+/// constant angular velocity in u. u outside [0, 1] extrapolates along the same great circle.
+/// GLM's slerp also takes the shorter arc; this one is SlerpArc's formula, shared with the
+/// tracks (which precompute one arc per segment), with the angle from atan2 rather than acos.
 glm::quat slerpShortest(const glm::quat& a, const glm::quat& b, float u);
 /// Spherical linear interpolation along the shorter arc, in double.
 glm::dquat slerpShortest(const glm::dquat& a, const glm::dquat& b, double u);

@@ -24,8 +24,8 @@ enum Mode : uint8_t {
     kLinear,    // coeff[0] + u coeff[1]
     kCubic,     // power basis in u: coeff[0] + u (coeff[1] + u (coeff[2] + u coeff[3]))
     kBezier,    // power basis in s, s solved from timeCoeff(s) = t
-    kSlerp,     // arc coeff[0] -> coeff[1]
-    kSquad,     // squad over the arcs coeff[0] -> coeff[1] and coeff[2] -> coeff[3]
+    kSlerp,     // SlerpArc (a, e, angle) = (coeff[0], coeff[1], angle[0])
+    kSquad,  // squad over the arcs (coeff[0], coeff[1], angle[0]), (coeff[2], coeff[3], angle[1])
 };
 
 // An error that names no file. lsystem/diagnostic.h has no named constructor for these yet.
@@ -124,9 +124,10 @@ void prepareCatmullRom(Track<T>& track) {
 // spacing (for equal spacing and the tangent below, Shoemake's a_i = b_i =
 // q_i exp(-(L+ + L-) / 4)). The tangent is the Catmull-Rom one in the tangent space at q_i:
 // w_i = (L+ - L-) / (t_next - t_prev).
-void prepareSpline(Track<glm::quat>& track) {
+// Writes 2 n points: [2i] a_i leaving key i, [2i+1] b_i arriving at it.
+void squadInnerPoints(const Track<glm::quat>& track, std::vector<glm::quat>& points) {
     const size_t n = track.size();
-    track.control.assign(2 * n, glm::quat(1, 0, 0, 0));
+    points.assign(2 * n, glm::quat(1, 0, 0, 0));
     for (size_t i = 0; i < n; ++i) {
         const glm::dquat q = glm::normalize(glm::dquat(track.value[i]));
         const Neighbours nb = neighbours(track, i);
@@ -139,19 +140,22 @@ void prepareSpline(Track<glm::quat>& track) {
         const double hIn = i > 0 ? track.time[i] - track.time[i - 1] : 0;
         const glm::dvec3 lOut = i + 1 < n ? lPlus : glm::dvec3(0.0);
         const glm::dvec3 lIn = i > 0 ? lMinus : glm::dvec3(0.0);
-        track.control[2 * i] = glm::quat(q * quatExp((hOut * w - lOut) * 0.5));
-        track.control[2 * i + 1] = glm::quat(q * quatExp(-(hIn * w + lIn) * 0.5));
+        points[2 * i] = glm::quat(q * quatExp((hOut * w - lOut) * 0.5));
+        points[2 * i + 1] = glm::quat(q * quatExp(-(hIn * w + lIn) * 0.5));
     }
 }
 
-// The inner control points of segment i (leaving key i, arriving at key i+1), from the
-// prepared table or computed here when the table is missing.
+// The inner control points of segment i (leaving key i, arriving at key i+1): for vectors
+// from the prepared table when there is one; else computed here from the keys around the
+// segment, with the same arithmetic as the whole-track construction (so the same bits).
 template <class T>
 void innerPoints(const Track<T>& track, size_t i, T& leaving, T& arriving) {
-    if (track.control.size() == 2 * track.size()) {
-        leaving = track.control[2 * i];
-        arriving = track.control[2 * i + 3];
-        return;
+    if constexpr (!kIsQuat<T>) {
+        if (track.control.size() == 2 * track.size()) {
+            leaving = track.control[2 * i];
+            arriving = track.control[2 * i + 3];
+            return;
+        }
     }
     // Unprepared: the same construction on a copy of the four keys around the segment.
     Track<T> local;
@@ -171,7 +175,7 @@ void innerPoints(const Track<T>& track, size_t i, T& leaving, T& arriving) {
         local.add(track.time[1] + period, track.value[1]);
     }
     if constexpr (kIsQuat<T>) {
-        prepareSpline(local);
+        squadInnerPoints(local, local.control);
     } else {
         prepareCatmullRom(local);
     }
@@ -193,9 +197,26 @@ void setConstant(TrackCursor<T>& c, const T& v, double lo, double hi, int32_t se
 void setArc(TrackCursor<glm::quat>& c, int k, const glm::quat& a, const glm::quat& b) {
     const SlerpArc arc = SlerpArc::between(a, b);
     c.coeff[2 * k] = arc.a;
-    c.coeff[2 * k + 1] = arc.b;
+    c.coeff[2 * k + 1] = arc.e;
     c.angle[k] = arc.angle;
-    c.invSin[k] = arc.invSin;
+}
+
+// The arcs of an orientation segment: the key arc q_i -> q_i+1 and, for the spline, the inner
+// arc a_i -> b_i+1. The inner points follow their keys' signs: if the key arc flipped q_i+1 to
+// its antipode, b_i+1 (= q_i+1 exp(..)) flips with it.
+void setQuatArcs(TrackCursor<glm::quat>& c, const glm::quat& p0, const glm::quat& p1, bool spline,
+                 const glm::quat& leaving, const glm::quat& arriving) {
+    setArc(c, 0, p0, p1);
+    if (spline) setArc(c, 1, leaving, glm::dot(p0, p1) < 0 ? -arriving : arriving);
+}
+
+// Whether prepare() left the orientation arc table: per key, Slerp: control[i] = e of the key
+// arc, Spline: control[3i..3i+2] = e of the key arc, a_i, e of the inner arc; controlAngle[2i],
+// [2i+1] the two arc angles.
+template <class T>
+bool arcTablePrepared(const Track<T>& track, bool spline) {
+    const size_t n = track.size();
+    return track.control.size() == (spline ? 3 : 1) * n && track.controlAngle.size() == 2 * n;
 }
 
 // Sets the cursor to segment i (time[i] <= t < time[i+1]) and precomputes its intermediates.
@@ -215,19 +236,24 @@ void setSegment(const Track<T>& track, TrackCursor<T>& c, size_t i) {
         return;
     }
     if constexpr (kIsQuat<T>) {
-        if (interpolation == Interpolation::Spline) {
-            glm::quat leaving, arriving;
-            innerPoints(track, i, leaving, arriving);
-            c.mode = kSquad;
-            setArc(c, 0, p0, p1);
-            // The inner points follow their keys' signs: if the key arc flipped q_i+1 to its
-            // antipode, b_i+1 (= q_i+1 exp(..)) flips with it.
-            const bool flipped = glm::dot(p0, p1) < 0;
-            setArc(c, 1, leaving, flipped ? -arriving : arriving);
-        } else {
-            c.mode = kSlerp;
-            setArc(c, 0, p0, p1);
+        const bool spline = interpolation == Interpolation::Spline;
+        c.mode = spline ? kSquad : kSlerp;
+        if (arcTablePrepared(track, spline)) {
+            const size_t stride = spline ? 3 : 1;
+            const glm::quat* arcs = &track.control[stride * i];
+            c.coeff[0] = p0;
+            c.coeff[1] = arcs[0];
+            c.angle[0] = track.controlAngle[2 * i];
+            if (spline) {
+                c.coeff[2] = arcs[1];
+                c.coeff[3] = arcs[2];
+                c.angle[1] = track.controlAngle[2 * i + 1];
+            }
+            return;
         }
+        glm::quat leaving, arriving;
+        if (spline) innerPoints(track, i, leaving, arriving);
+        setQuatArcs(c, p0, p1, spline, leaving, arriving);
     } else {
         if (interpolation == Interpolation::Linear) {
             c.mode = kLinear;
@@ -324,15 +350,12 @@ T evaluateCursor(const TrackCursor<T>& c, double t) {
             }
             break;
         case kSlerp:
-            if constexpr (kIsQuat<T>)
-                return SlerpArc{c.coeff[0], c.coeff[1], c.angle[0], c.invSin[0]}.at(u);
+            if constexpr (kIsQuat<T>) return SlerpArc{c.coeff[0], c.coeff[1], c.angle[0]}.at(u);
             break;
         case kSquad:
             if constexpr (kIsQuat<T>) {
-                const glm::quat outer =
-                    SlerpArc{c.coeff[0], c.coeff[1], c.angle[0], c.invSin[0]}.at(u);
-                const glm::quat inner =
-                    SlerpArc{c.coeff[2], c.coeff[3], c.angle[1], c.invSin[1]}.at(u);
+                const glm::quat outer = SlerpArc{c.coeff[0], c.coeff[1], c.angle[0]}.at(u);
+                const glm::quat inner = SlerpArc{c.coeff[2], c.coeff[3], c.angle[1]}.at(u);
                 return slerpShortest(outer, inner, 2 * u * (1 - u));
             }
             break;
@@ -379,12 +402,36 @@ QuatTrack makeQuatTrack(Interpolation interpolation, Extrapolation extrapolation
 template <class T>
 void prepare(Track<T>& track) {
     track.control.clear();
-    const Interpolation i = effectiveInterpolation(track);
-    if (track.size() < 2) return;
+    track.controlAngle.clear();
+    const Interpolation interpolation = effectiveInterpolation(track);
+    const size_t n = track.size();
+    if (n < 2 || track.value.size() != n) return;
     if constexpr (kIsQuat<T>) {
-        if (i == Interpolation::Spline) prepareSpline(track);
+        if (interpolation == Interpolation::Step) return;
+        // The arcs of every segment, as setSegment would compute them.
+        const bool spline = interpolation == Interpolation::Spline;
+        std::vector<glm::quat> inner;
+        if (spline) squadInnerPoints(track, inner);
+        const size_t stride = spline ? 3 : 1;
+        std::vector<glm::quat> arcs(stride * n, glm::quat(0, 0, 0, 0));
+        std::vector<float> angles(2 * n, 0.0f);
+        for (size_t i = 0; i + 1 < n; ++i) {
+            TrackCursor<glm::quat> c;
+            const glm::quat none(1, 0, 0, 0);
+            setQuatArcs(c, track.value[i], track.value[i + 1], spline, spline ? inner[2 * i] : none,
+                        spline ? inner[2 * i + 3] : none);
+            arcs[stride * i] = c.coeff[1];
+            angles[2 * i] = c.angle[0];
+            if (spline) {
+                arcs[stride * i + 1] = c.coeff[2];
+                arcs[stride * i + 2] = c.coeff[3];
+                angles[2 * i + 1] = c.angle[1];
+            }
+        }
+        track.control = std::move(arcs);
+        track.controlAngle = std::move(angles);
     } else {
-        if (i == Interpolation::CatmullRom) prepareCatmullRom(track);
+        if (interpolation == Interpolation::CatmullRom) prepareCatmullRom(track);
     }
 }
 

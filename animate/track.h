@@ -48,9 +48,11 @@ struct BezierHandle {
 
 /// A keyframe track. Keys are the parallel arrays `time` and `value`; `in` and `out` (Bezier
 /// only) hold each key's handles: segment i runs from (time[i], value[i]) through out[i] and
-/// in[i+1] to (time[i+1], value[i+1]). `control` is derived by prepare() (call it after
-/// changing keys or the interpolation): per key, the inner control points of CatmullRom and
-/// Spline segments; while its size is not 2 * keys those are computed at each evaluation.
+/// in[i+1] to (time[i+1], value[i+1]). `control` and `controlAngle` are derived by prepare()
+/// (call it after changing keys or the interpolation): for CatmullRom the inner Bezier points
+/// of each segment; for orientations each segment's precomputed slerp arcs (and for Spline the
+/// squad's inner points). While they are missing (sizes that do not fit) the same values are
+/// computed at each evaluation instead, with the same result.
 template <class T>
 struct Track {
     std::vector<double> time;          ///< key times, seconds, strictly increasing
@@ -59,7 +61,8 @@ struct Track {
     std::vector<BezierHandle<T>> out;  ///< Bezier: outgoing handle per key
     Interpolation interpolation = Interpolation::Linear;  ///< Slerp is the orientations' default
     Extrapolation extrapolation = Extrapolation::Clamp;   ///< before the first / after the last
-    std::vector<T> control;  ///< derived: [2i] leaving key i, [2i+1] arriving at it
+    std::vector<T> control;           ///< derived by prepare(), per key (see above)
+    std::vector<float> controlAngle;  ///< derived (orientations): two arc angles per key
 
     /// Number of keys.
     size_t size() const { return time.size(); }
@@ -97,10 +100,11 @@ struct TrackCursor {
     double invDuration = 0;  ///< 1 / (t_{i+1} - t_i), 0 for a constant interval
     int32_t segment = -1;    ///< key index i of the interval, -1 before the first key
     uint8_t mode = 0;        ///< how the interval is evaluated (internal)
-    double timeCoeff[4]{};   ///< Bezier: the time polynomial in s, power basis
-    T coeff[4]{};       ///< values: power-basis coefficients; orientations: q_i, q_i+1, s_i, s_i+1
-    float angle[2]{};   ///< orientations: the arc angles of the two fixed slerps
-    float invSin[2]{};  ///< orientations: 1 / sin of those angles
+    float angle[2]{};        ///< orientations: the arc angles of the two precomputed slerps
+    /// Values: power-basis coefficients. Orientations: the SlerpArcs (a, e) of the key arc
+    /// q_i -> q_i+1 and, for the spline, of the inner arc a_i -> b_i+1.
+    T coeff[4]{};
+    double timeCoeff[4]{};  ///< Bezier: the time polynomial in s, power basis
     /// Forgets the interval (the next evaluation searches).
     void reset() { lo = 1, hi = 0, segment = -1; }
 };
