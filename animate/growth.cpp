@@ -3,11 +3,15 @@
 
 #include "animate/growth.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <glm/ext/quaternion_double.hpp>
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 #include <optional>
 #include <string>
@@ -66,6 +70,12 @@ DRigid inverse(const DRigid& r) {
 }
 
 dvec3 apply(const DRigid& r, const dvec3& p) { return rotate(r.q, p) + r.t; }
+
+// The matrix of p -> q p q^-1 (columns: the images of the axes).
+glm::dmat3 rotationMatrix(const dquat& q) {
+    return glm::dmat3(rotate(q, dvec3(1, 0, 0)), rotate(q, dvec3(0, 1, 0)),
+                      rotate(q, dvec3(0, 0, 1)));
+}
 
 // Shortest-arc slerp, exactly a at s = 0 and exactly b at s = 1.
 dquat slerp(const dquat& a, const dquat& b, double s) {
@@ -624,27 +634,49 @@ std::vector<lsys::Diagnostic> GrowthSequence::frame(size_t step, double fraction
         // buildTubes' topology (axes, rings, caps, faces, uvs' u) depends only on the bones'
         // parents and orders and the options; the positions are all the frame needs of it.
         const turtle::Cage cage = turtle::buildTubes(m.scratch, m.options.tubes);
-        turtle::applyStencils(*t.refinement, cage.positions.data(), positions.data());
+        const size_t refined = t.refinement->refinedVertexCount();
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, refined, 8192),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              turtle::applyStencils(*t.refinement, cage.positions.data(),
+                                                    positions.data(), r.begin(), r.end());
+                          });
         turtle::refinedNormals(*t.refinement, positions.data(), normals.data(), m.normalWork);
     }
     // Organs: each vertex of step k+1's organ mesh taken back to its organ's frame, scaled by
-    // the organ's size at s and placed at the organ's frame at s. Normals rotate, and take the
-    // inverse scale where it is not uniform.
+    // the organ's size at s and placed at the organ's frame at s: one affine map an organ,
+    // p -> F(size * B(p)), and for normals F's rotation * diag(1/size) * B's rotation.
     const turtle::Organs& organs = end.organs;
     const StepGeometry& g = m.geometry[step];
-    for (size_t o = 0; o < organs.size(); ++o) {
-        const DRigid frame = m.organFrame(step, o, s, m.world);
-        const dvec3 size = m.organSize(step, o, s);
-        const dvec3 inverseSize = 1.0 / glm::max(size, dvec3(1e-12));
-        const DRigid& back = g.organEndInverse[o];
-        for (uint32_t v = t.organVertexStart[o]; v < t.organVertexStart[o + 1]; ++v) {
-            const size_t i = t.tubeVertices + v;
-            const dvec3 local = apply(back, toD(t.mesh.positions[i]));
-            positions[i] = toVec3(apply(frame, size * local));
-            const dvec3 normal = inverseSize * rotate(back.q, toD(t.mesh.normals[i]));
-            const double length = glm::length(normal);
-            normals[i] = toVec3(rotate(frame.q, length > 0 ? normal / length : normal));
+    auto moveOrgans = [&](size_t begin, size_t endOrgan) {
+        for (size_t o = begin; o < endOrgan; ++o) {
+            const DRigid frame = m.organFrame(step, o, s, m.world);
+            const dvec3 size = m.organSize(step, o, s);
+            const dvec3 inverseSize = 1.0 / glm::max(size, dvec3(1e-12));
+            const DRigid& back = g.organEndInverse[o];
+            const glm::dmat3 rf = rotationMatrix(frame.q), rb = rotationMatrix(back.q);
+            glm::dmat3 scaled = rb, inverseScaled = rb;
+            for (int c = 0; c < 3; ++c)
+                for (int r = 0; r < 3; ++r) {
+                    scaled[c][r] *= size[r];
+                    inverseScaled[c][r] *= inverseSize[r];
+                }
+            const glm::dmat3 linear = rf * scaled, normalMap = rf * inverseScaled;
+            const dvec3 offset = rf * (size * back.t) + frame.t;
+            for (uint32_t v = t.organVertexStart[o]; v < t.organVertexStart[o + 1]; ++v) {
+                const size_t i = t.tubeVertices + v;
+                positions[i] = toVec3(linear * toD(t.mesh.positions[i]) + offset);
+                const dvec3 normal = normalMap * toD(t.mesh.normals[i]);
+                const double length = glm::length(normal);
+                normals[i] = toVec3(length > 0 ? normal / length : normal);
+            }
         }
+    };
+    if (organs.size() < 256) {
+        moveOrgans(0, organs.size());
+    } else {
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, organs.size(), 128),
+            [&](const tbb::blocked_range<size_t>& r) { moveOrgans(r.begin(), r.end()); });
     }
     return {};
 }

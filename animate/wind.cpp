@@ -26,10 +26,19 @@ uint64_t mix(uint64_t x) {
     return x ^ (x >> 31);
 }
 
+// The key of a stream: what uniform() adds the index to.
+uint64_t streamKey(uint64_t seed, uint64_t stream) {
+    return mix(seed ^ (stream * 0xd1b54a32d192ed03ull));
+}
+
+// A uniform number in [0, 1) keyed by (stream key, index).
+double uniformAt(uint64_t key, uint64_t index) {
+    return double(mix(key + index) >> 11) * (1.0 / 9007199254740992.0);
+}
+
 // A uniform number in [0, 1) keyed by (seed, stream, index).
 double uniform(uint64_t seed, uint64_t stream, uint64_t index) {
-    const uint64_t h = mix(mix(seed ^ (stream * 0xd1b54a32d192ed03ull)) + index);
-    return double(h >> 11) * (1.0 / 9007199254740992.0);
+    return uniformAt(streamKey(seed, stream), index);
 }
 
 enum Stream : uint64_t { kGustFrequency = 1, kGustPhase, kBoneFrequency, kBonePhase };
@@ -64,27 +73,50 @@ double gust(const Wind& wind, double t) {
     return 1 + std::clamp(double(wind.gustiness), 0.0, 1.0) * sum / weight;
 }
 
+// The per-call constants of the per-bone streams.
+struct BoneKeys {
+    uint64_t frequency, phase;
+    explicit BoneKeys(const Wind& wind)
+        : frequency(streamKey(wind.seed, kBoneFrequency)),
+          phase(streamKey(wind.seed, kBonePhase)) {}
+};
+
 // A bone's sway frequency: rising with the order, `flutter` times more at a tip, jittered.
-double boneFrequency(const Rig& rig, const WindRig& bound, const Wind& wind, size_t b) {
-    const double jitter = 1 + 0.1 * (uniform(wind.seed, kBoneFrequency, b) - 0.5);
+double boneFrequency(const Rig& rig, const WindRig& bound, const Wind& wind, const BoneKeys& keys,
+                     size_t b) {
+    const double jitter = 1 + 0.1 * (uniformAt(keys.frequency, b) - 0.5);
     const double f = wind.frequency * (1 + 0.3 * rig.order[b]) *
                      (bound.tip[b] ? double(wind.flutter) : 1.0) * jitter;
     return windFrequency(wind, f);
 }
 
-// D_b at reduced time t with the gust value g = G(t) and unit wind direction w.
-double deflection(const Rig& rig, const WindRig& bound, const Wind& wind, glm::vec3 w, double g,
-                  size_t b, double t) {
-    const double c = std::clamp(double(glm::dot(bound.direction[b], w)), -1.0, 1.0);
-    const double cap = std::min(double(wind.maxBend), double(wind.foldFraction) * std::acos(c));
+// D_b at reduced time t with the gust value g = G(t) and unit wind direction w. The phase
+// is kept in double and reduced to one turn before the float sine, so long times keep their
+// precision; the rest is float (an angle to 1e-7 is far below what a frame shows).
+float deflection(const Rig& rig, const WindRig& bound, const Wind& wind, const BoneKeys& keys,
+                 glm::vec3 w, double g, size_t b, double t) {
+    const float c = std::clamp(glm::dot(bound.direction[b], w), -1.0f, 1.0f);
+    const float cap = std::min(wind.maxBend, wind.foldFraction * std::acos(c));
     if (!(cap > 0)) return 0;
-    const double phase =
-        -kTwoPi * double(glm::dot(bound.base[b], w)) / std::max(double(wind.wavelength), 1e-6) +
-        kGoldenAngle * rig.order[b] + kTwoPi * 0.25 * (uniform(wind.seed, kBonePhase, b) - 0.5);
-    const double sway = std::sin(kTwoPi * boneFrequency(rig, bound, wind, b) * t + phase);
-    const double turbulence = std::clamp(double(wind.turbulence), 0.0, 1.0);
-    const double x = double(wind.strength) * bound.reach[b] * g * (1 + turbulence * sway);
+    const double turns =
+        boneFrequency(rig, bound, wind, keys, b) * t -
+        double(glm::dot(bound.base[b], w)) / std::max(double(wind.wavelength), 1e-6) +
+        kGoldenAngle / kTwoPi * rig.order[b] + 0.25 * (uniformAt(keys.phase, b) - 0.5);
+    const float sway = std::sin(float(kTwoPi * (turns - std::floor(turns))));
+    const float turbulence = std::clamp(wind.turbulence, 0.0f, 1.0f);
+    const float x = wind.strength * bound.reach[b] * float(g) * (1 + turbulence * sway);
     return cap * std::tanh(x / cap);
+}
+
+// Runs body(begin, end) over [0, n), in parallel for large n.
+template <class Body>
+void forBones(size_t n, const Body& body) {
+    if (n < kParallelBones) {
+        body(size_t(0), n);
+        return;
+    }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096),
+                      [&](const tbb::blocked_range<size_t>& r) { body(r.begin(), r.end()); });
 }
 
 }  // namespace
@@ -130,7 +162,23 @@ float windDeflection(const Rig& rig, const WindRig& bound, const Wind& wind, siz
     const glm::vec3 w = windDirection(wind);
     if (wind.strength == 0 || w == glm::vec3(0)) return 0;
     const double t = reducedTime(wind, time);
-    return float(deflection(rig, bound, wind, w, gust(wind, t), bone, t));
+    return deflection(rig, bound, wind, BoneKeys(wind), w, gust(wind, t), bone, t);
+}
+
+void windDeflections(const Rig& rig, const WindRig& bound, const Wind& wind, double time,
+                     std::span<float> out) {
+    const glm::vec3 w = windDirection(wind);
+    if (wind.strength == 0 || w == glm::vec3(0)) {
+        std::fill(out.begin(), out.end(), 0.0f);
+        return;
+    }
+    const double t = reducedTime(wind, time);
+    const double g = gust(wind, t);
+    const BoneKeys keys(wind);
+    forBones(rig.size(), [&](size_t begin, size_t end) {
+        for (size_t b = begin; b < end; ++b)
+            out[b] = deflection(rig, bound, wind, keys, w, g, b, t);
+    });
 }
 
 double windDeflectionSpeedBound(const Rig& rig, const Wind& wind) {
@@ -154,36 +202,33 @@ double windDeflectionSpeedBound(const Rig& rig, const Wind& wind) {
            (gustRate * (1 + turbulence) + (1 + gustiness) * turbulence * swayRate);
 }
 
-void applyWind(const Rig& rig, const WindRig& bound, const Wind& wind, double time, Pose& pose) {
+void applyWind(const Rig& rig, const WindRig& bound, const Wind& wind, double time, Pose& pose,
+               std::vector<float>& scratch) {
     const glm::vec3 w = windDirection(wind);
     if (wind.strength == 0 || w == glm::vec3(0)) return;
-    const double t = reducedTime(wind, time);
-    const double g = gust(wind, t);
-    auto bend = [&](size_t begin, size_t end) {
+    scratch.resize(rig.size());
+    windDeflections(rig, bound, wind, time, scratch);
+    const float* d = scratch.data();
+    forBones(rig.size(), [&](size_t begin, size_t end) {
         for (size_t b = begin; b < end; ++b) {
-            // The parent's deflection is evaluated again here rather than shared, so every
-            // bone is a pure function of the inputs, in any order on any thread.
             const int32_t p = rig.parent[b];
-            const double own = deflection(rig, bound, wind, w, g, b, t) -
-                               (p >= 0 ? deflection(rig, bound, wind, w, g, size_t(p), t) : 0.0);
+            const float own = d[b] - (p >= 0 ? d[p] : 0.0f);
             if (own == 0) continue;
             const glm::vec3 axis = glm::cross(bound.direction[b], w);
             const float sine = glm::length(axis);
             if (!(sine > 1e-6f)) continue;
             // The axis in the bone's own frame, where the pose rotation acts.
             const glm::vec3 local = glm::conjugate(rig.restWorld[b].rotation) * (axis / sine);
-            const float half = float(0.5 * own);
+            const float half = 0.5f * own;
             const glm::quat q(std::cos(half), std::sin(half) * local);
             pose.rotation[b] = q * pose.rotation[b];
         }
-    };
-    const size_t n = rig.size();
-    if (n < kParallelBones) {
-        bend(0, n);
-        return;
-    }
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096),
-                      [&](const tbb::blocked_range<size_t>& r) { bend(r.begin(), r.end()); });
+    });
+}
+
+void applyWind(const Rig& rig, const WindRig& bound, const Wind& wind, double time, Pose& pose) {
+    std::vector<float> scratch;
+    applyWind(rig, bound, wind, time, pose, scratch);
 }
 
 }  // namespace sylva::animate

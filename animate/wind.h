@@ -19,11 +19,13 @@
 /// maxBend and short of the wind direction itself, so no bone folds over.
 ///
 /// Deterministic: a pose is a function of (rig, wind, time) only, the same for the same seed,
-/// at any thread count (each bone evaluated on its own; no shared mutable state).
+/// at any thread count (each bone evaluated on its own; random numbers keyed by (seed, stream,
+/// bone), never drawn from a shared generator).
 
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "animate/pose.h"
@@ -64,7 +66,7 @@ WindRig bindWind(const Rig& rig);
 /// nonzero multiple of 1/period.
 double windFrequency(const Wind& wind, double nominal);
 
-/// A bone's deflection D_b(t) from rest (radians, toward the wind).
+/// A bone's deflection D_b(t) from rest (radians, toward the wind; 0 at zero strength).
 float windDeflection(const Rig& rig, const WindRig& bound, const Wind& wind, size_t bone,
                      double time);
 
@@ -76,10 +78,21 @@ float windDeflection(const Rig& rig, const WindRig& bound, const Wind& wind, siz
 /// its chain's own changes.
 double windDeflectionSpeedBound(const Rig& rig, const Wind& wind);
 
+/// Every bone's deflection D_b at `time` into `out` (rig.size() entries); parallel for large
+/// rigs, each entry the same as windDeflection's.
+void windDeflections(const Rig& rig, const WindRig& bound, const Wind& wind, double time,
+                     std::span<float> out);
+
 /// Applies the wind at `time` to `pose` (rig.size() bones): each bone's rotation becomes
 /// (its own bend) * (its rotation), the bend about its base, so the wind composes with any
-/// pose. Zero strength or a zero direction leaves the pose unchanged bit for bit. Parallel
-/// over bones for large rigs, with the same result at any thread count.
+/// pose. Zero strength or a zero direction leaves the pose unchanged bit for bit. Two passes
+/// over the bones (deflections into `scratch`, then bends), each parallel for large rigs and
+/// each bone a pure function of the inputs, so the result is the same at any thread count.
+/// `scratch` is the caller's and is reused across frames (no allocation once sized).
+void applyWind(const Rig& rig, const WindRig& bound, const Wind& wind, double time, Pose& pose,
+               std::vector<float>& scratch);
+
+/// The same with a scratch array of its own (allocates once per call).
 void applyWind(const Rig& rig, const WindRig& bound, const Wind& wind, double time, Pose& pose);
 
 }  // namespace sylva::animate

@@ -177,9 +177,10 @@ void checkMatching(const char* text, const char* drawingSymbol, int per) {
         const turtle::Skeleton& a = s.plant(k).plant.skeleton;
         const turtle::Skeleton& b = s.plant(k + 1).plant.skeleton;
         for (size_t i = 0; i < b.size(); ++i)
-            if (expected[i] >= 0)
+            if (expected[i] >= 0) {
                 EXPECT_LE(rigidDifference(a.restWorld[size_t(expected[i])], b.restWorld[i]), 1e-6)
                     << "step " << k << " bone " << i;
+            }
     }
 }
 
@@ -259,13 +260,15 @@ TEST(Growth, FractionZeroKeepsStepKAndCollapsesWhatIsNew) {
             EXPECT_LE(distance(p.skeleton.restWorld[i].translation, tipOf(p.skeleton, parent)),
                       1e-5);
             // Where the parent existed at step k, that is its step-k tip.
-            if (match.bone[parent] >= 0)
+            if (match.bone[parent] >= 0) {
                 EXPECT_LE(distance(p.skeleton.restWorld[i].translation,
                                    tipOf(a.skeleton, size_t(match.bone[parent]))),
                           1e-5);
+            }
             // A new axis starts at zero width.
-            if (b.skeleton.order[i] != b.skeleton.order[parent])
+            if (b.skeleton.order[i] != b.skeleton.order[parent]) {
                 EXPECT_EQ(p.skeleton.radiusBase[i], 0.0f);
+            }
         }
         EXPECT_GT(matched, 0u);
         EXPECT_GT(fresh, 0u);
@@ -306,8 +309,9 @@ TEST(Growth, FractionZeroKeepsStepKAndCollapsesWhatIsNew) {
             const size_t count = turtle::buildOrgans(one, s.options().organs).vertexCount();
             if (match.organ[o] < 0) {
                 const turtle::Vec3 origin = p.organs.frame[o].translation;
-                for (size_t i = v; i < v + count; ++i)
+                for (size_t i = v; i < v + count; ++i) {
                     EXPECT_LE(distance(positions[i], origin), 1e-5) << "organ " << o;
+                }
             }
             v += count;
         }
@@ -335,10 +339,11 @@ TEST(Growth, JointsStayJoinedAndStepsJoin) {
         s.interpolatedPlant(k, 0.37, p);
         for (size_t i = 0; i < p.skeleton.size(); ++i) {
             const int32_t parent = p.skeleton.parent[i];
-            if (parent >= 0)
+            if (parent >= 0) {
                 EXPECT_LE(distance(p.skeleton.restWorld[i].translation,
                                    tipOf(p.skeleton, size_t(parent))),
                           1e-5);
+            }
         }
         if (k + 1 == s.stepCount()) continue;
         turtle::Plant end, start;
@@ -370,7 +375,9 @@ TEST(Growth, MidStepInterpolatesLengths) {
         const double from = m >= 0 ? a.length[m] : 0.0;
         EXPECT_NEAR(p.skeleton.length[i], 0.5 * (from + b.length[i]), 1e-6) << i;
         // F(l) --> F(l*1.2): a continued internode is 1.2 times longer a step later.
-        if (m >= 0) EXPECT_NEAR(b.length[i], 1.2 * a.length[m], 1e-5);
+        if (m >= 0) {
+            EXPECT_NEAR(b.length[i], 1.2 * a.length[m], 1e-5);
+        }
     }
 }
 
@@ -384,7 +391,9 @@ TEST(Growth, TheTopologyIsBuiltOncePerStep) {
         for (size_t i = 0; i < s.stepCount(); ++i) {
             const size_t k = pass == 0 ? i : s.stepCount() - 1 - i;
             for (int f = 0; f <= 8; ++f) {
-                if (!s.prepared(k)) ASSERT_TRUE(s.prepare(k).empty());
+                if (!s.prepared(k)) {
+                    ASSERT_TRUE(s.prepare(k).empty());
+                }
                 positions.resize(s.vertexCount(k));
                 normals.resize(s.vertexCount(k));
                 ASSERT_TRUE(s.frame(k, f / 8.0, positions, normals).empty());
