@@ -57,6 +57,10 @@ glm::vec4 halfAngles(const JointLimits& limits) {
 glm::quat clampHalf(glm::quat q, glm::vec4 half) {
     if (half.x <= 0 && half.z <= 0) return q;  // both limits pi: free
     if (q.w < 0) q = -q;
+    // Inside both limits, the common case, tested without a root: the swing part's w is
+    // sqrt(w^2 + y^2) and the twist part's w is w / sqrt(w^2 + y^2).
+    const float wy = q.w * q.w + q.y * q.y;
+    if (wy >= half.x * std::abs(half.x) && q.w * q.w >= half.z * std::abs(half.z) * wy) return q;
     // Swing-twist about +Y: twist = (w, 0, y, 0) normalised, swing = q twist^-1 (no y part).
     const float tn = std::sqrt(q.w * q.w + q.y * q.y);
     glm::quat twist = tn > 1e-9f ? glm::quat(q.w / tn, 0, q.y / tn, 0) : glm::quat(1, 0, 0, 0);
