@@ -236,21 +236,6 @@ float angleBetween(const glm::quat& a, const glm::quat& b) {
     return 2 * std::atan2(glm::length(glm::vec3(d.x, d.y, d.z)), std::abs(d.w));
 }
 
-SlerpArc SlerpArc::between(const glm::quat& a, const glm::quat& b) {
-    SlerpArc arc;
-    arc.a = a;
-    float d = glm::dot(a, b);
-    const glm::quat end = d < 0 ? -b : b;
-    d = std::abs(d);
-    const glm::quat r = end - a * d;  // |r| = sin(phi)
-    const float s = glm::length(r);
-    if (s > 0) {
-        arc.angle = std::atan2(s, d);
-        arc.e = r * (1 / s);
-    }
-    return arc;
-}
-
 glm::quat slerpShortest(const glm::quat& a, const glm::quat& b, float u) {
     return SlerpArc::between(a, b).at(u);
 }

@@ -113,8 +113,20 @@ struct SlerpArc {
     glm::quat e{0, 0, 0, 0};  ///< unit, orthogonal to a, toward b (0 when a = b)
     float angle = 0;          ///< phi, in [0, pi/2]
 
-    /// The arc from a to b, the shorter way.
-    static SlerpArc between(const glm::quat& a, const glm::quat& b);
+    /// The arc from a to b, the shorter way (inline: the spline's last slerp is in a hot loop).
+    static SlerpArc between(const glm::quat& a, const glm::quat& b) {
+        SlerpArc arc;
+        arc.a = a;
+        const float d = glm::dot(a, b);
+        const glm::quat end = d < 0 ? -b : b;
+        const glm::quat r = end - a * std::abs(d);  // |r| = sin(phi)
+        const float s = glm::length(r);
+        if (s > 0) {
+            arc.angle = std::atan2(s, std::abs(d));
+            arc.e = r * (1 / s);
+        }
+        return arc;
+    }
     /// The point at u of the arc (u = 1: b to rounding).
     glm::quat at(float u) const {
         const float x = u * angle;

@@ -356,7 +356,7 @@ T evaluateCursor(const TrackCursor<T>& c, double t) {
             if constexpr (kIsQuat<T>) {
                 const glm::quat outer = SlerpArc{c.coeff[0], c.coeff[1], c.angle[0]}.at(u);
                 const glm::quat inner = SlerpArc{c.coeff[2], c.coeff[3], c.angle[1]}.at(u);
-                return slerpShortest(outer, inner, 2 * u * (1 - u));
+                return SlerpArc::between(outer, inner).at(2 * u * (1 - u));
             }
             break;
     }
