@@ -13,6 +13,7 @@
 //   radii exact), new bones have zero length at their attachment point (the parent's tip at
 //   step k, 1e-5), new axes zero width, new organs zero size (their mesh vertices at their
 //   attachment point, 1e-5) and matched organs step k's frames (1e-5);
+// - nothing dying in a step, the frame at fraction 0 covers step k's still's box (1e-4);
 // - joints stay joined in between (every child's base at its parent's tip, 1e-5, at
 //   fraction 0.37) and the steps join: fraction 1 of step k equals fraction 0 of step k+1
 //   for every bone of plant k+1 (1e-5);
@@ -25,7 +26,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -412,6 +415,29 @@ TEST(Growth, TheTopologyIsBuiltOncePerStep) {
     positions.assign(1, {});
     EXPECT_FALSE(s.frame(1, 0.5, positions, normals).empty()) << "wrong buffer size";
     EXPECT_EQ(s.topologyBuilds(), s.stepCount() + 1);
+}
+
+TEST(Growth, FractionZeroHasStepKsExtent) {
+    // Nothing dies in this grammar, so the frame at fraction 0 of step k (plant k+1's
+    // topology, new parts collapsed) covers the same box as step k's still, to 1e-4.
+    const lsys::Grammar g = parse(kGrowing);
+    GrowthSequence s = sequence(g);
+    auto bounds = [](std::span<const turtle::Vec3> p) {
+        std::array<float, 6> b{1e30f, 1e30f, 1e30f, -1e30f, -1e30f, -1e30f};
+        for (const turtle::Vec3& v : p) {
+            b[0] = std::min(b[0], v.x), b[1] = std::min(b[1], v.y), b[2] = std::min(b[2], v.z);
+            b[3] = std::max(b[3], v.x), b[4] = std::max(b[4], v.y), b[5] = std::max(b[5], v.z);
+        }
+        return b;
+    };
+    for (size_t k = 1; k < s.stepCount(); ++k) {
+        const Still still = buildStill(s.plant(k).plant, s.options());
+        ASSERT_TRUE(s.prepare(k).empty());
+        std::vector<turtle::Vec3> positions(s.vertexCount(k)), normals(s.vertexCount(k));
+        ASSERT_TRUE(s.frame(k, 0.0, positions, normals).empty());
+        const std::array<float, 6> a = bounds(still.mesh.positions), b = bounds(positions);
+        for (int i = 0; i < 6; ++i) EXPECT_NEAR(a[i], b[i], 1e-4) << "step " << k << " " << i;
+    }
 }
 
 TEST(Growth, Easing) {
