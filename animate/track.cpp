@@ -18,6 +18,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 template <class T>
 constexpr bool kIsQuat = std::is_same_v<T, glm::quat>;
 
+// t wrapped into [start, start + period).
+double wrapTime(double t, double start, double period) {
+    const double wrapped = start + (t - start) - period * std::floor((t - start) / period);
+    // Rounding may land exactly on the end: that is the start of the next period.
+    return wrapped >= start + period ? start : wrapped;
+}
+
 // How a cursor's interval is evaluated.
 enum Mode : uint8_t {
     kConstant,  // coeff[0]
@@ -441,9 +448,7 @@ double localTime(const Track<T>& track, double t) {
     const double t0 = track.time.front();
     const double period = track.time.back() - t0;
     if (!(period > 0)) return t;
-    const double wrapped = t0 + (t - t0) - period * std::floor((t - t0) / period);
-    // Rounding may land exactly on the end: that is the start of the next period.
-    return wrapped >= t0 + period ? t0 : wrapped;
+    return wrapTime(t, t0, period);
 }
 
 template <class T>
@@ -454,8 +459,17 @@ T evaluate(const Track<T>& track, double t) {
 
 template <class T>
 T evaluate(const Track<T>& track, TrackCursor<T>& cursor, double t) {
-    const double local = localTime(track, t);
-    if (!(local >= cursor.lo && local < cursor.hi)) locate(track, cursor, local);
+    // The loop the cursor kept (the same arithmetic as localTime), so that staying in the
+    // interval touches nothing but the cursor.
+    double local = cursor.loopPeriod > 0 ? wrapTime(t, cursor.loopStart, cursor.loopPeriod) : t;
+    if (!(local >= cursor.lo && local < cursor.hi)) {
+        local = localTime(track, t);
+        locate(track, cursor, local);
+        const bool loops = track.extrapolation == Extrapolation::Loop && track.size() >= 2 &&
+                           track.time.back() - track.time.front() > 0;
+        cursor.loopStart = loops ? track.time.front() : 0;
+        cursor.loopPeriod = loops ? track.time.back() - track.time.front() : 0;
+    }
     return evaluateCursor(cursor, local);
 }
 

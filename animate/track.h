@@ -89,24 +89,36 @@ void prepare(Track<T>& track);
 /// Tolerance of the Bezier curve-parameter solve: |T(s) - t| at most this (seconds).
 inline constexpr double kBezierTimeTolerance = 1e-7;
 
+/// The Bezier time polynomial of a cursor (scalars and vectors only).
+template <class T>
+struct CursorTimeCurve {
+    double timeCoeff[4]{};  ///< Bezier: the time polynomial in s, power basis
+};
+/// Orientation cursors have no Bezier segments.
+template <>
+struct CursorTimeCurve<glm::quat> {};
+
 /// A coherent evaluator: the interval [lo, hi) of local time it covers and the intermediate
 /// results of its segment (polynomial coefficients, arc angles), so that evaluating at a time
-/// in the same interval costs no search, and moving into the next interval one step. A cursor
-/// belongs to one track; a fresh cursor (or one after the track changed) is simply empty.
+/// in the same interval costs no search, and moving into the next interval one step. It also
+/// keeps the track's loop (start, period), so that a step inside the interval reads nothing
+/// of the track. A cursor belongs to one track; a fresh cursor (or one after reset(), which is
+/// needed after the track changed) is simply empty.
 template <class T>
-struct TrackCursor {
+struct TrackCursor : CursorTimeCurve<T> {
     double lo = 1;           ///< start of the covered local-time interval (empty while lo > hi)
     double hi = 0;           ///< its end (exclusive; +inf after the last key)
     double invDuration = 0;  ///< 1 / (t_{i+1} - t_i), 0 for a constant interval
+    double loopStart = 0;    ///< the track's first key time when it loops
+    double loopPeriod = 0;   ///< the track's loop period; 0: no wrapping
     int32_t segment = -1;    ///< key index i of the interval, -1 before the first key
     uint8_t mode = 0;        ///< how the interval is evaluated (internal)
     float angle[2]{};        ///< orientations: the arc angles of the two precomputed slerps
     /// Values: power-basis coefficients. Orientations: the SlerpArcs (a, e) of the key arc
     /// q_i -> q_i+1 and, for the spline, of the inner arc a_i -> b_i+1.
     T coeff[4]{};
-    double timeCoeff[4]{};  ///< Bezier: the time polynomial in s, power basis
     /// Forgets the interval (the next evaluation searches).
-    void reset() { lo = 1, hi = 0, segment = -1; }
+    void reset() { lo = 1, hi = 0, segment = -1, loopPeriod = 0; }
 };
 
 /// The value of the track at time t (binary search over the keys).
