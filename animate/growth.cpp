@@ -219,6 +219,13 @@ struct StepGeometry {
     std::vector<DRigid> organStartLocal, organEndLocal;
     std::vector<dvec3> organStartSize;    // per organ axis, relative to the end size
     std::vector<DRigid> organEndInverse;  // inverse of step k+1's organ frame
+    // Organs of step k with no continuation (they die in the step): the step-k organ, the
+    // bone of plant k+1 it rides (its own bone's continuation, or the nearest continued
+    // ancestor's; -1: none, world-fixed), its frame relative to that bone's start, and the
+    // inverse of its step-k frame.
+    std::vector<uint32_t> dyingOrgan;
+    std::vector<int32_t> dyingBone;
+    std::vector<DRigid> dyingLocal, dyingInverse;
 };
 
 StepGeometry stepGeometry(const GrowthStep& from, const GrowthStep& to, const StepMatch& match) {
@@ -294,7 +301,55 @@ StepGeometry stepGeometry(const GrowthStep& from, const GrowthStep& to, const St
             g.organStartSize[o] = dvec3(0);
         }
     }
+    // The organs that die: not continued by any organ of step k+1.
+    std::vector<int32_t> continuation(a.size(), -1);
+    for (size_t i = 0; i < n; ++i)
+        if (match.bone[i] >= 0) continuation[size_t(match.bone[i])] = int32_t(i);
+    std::vector<char> continued(oa.size(), 0);
+    for (int32_t m : match.organ)
+        if (m >= 0) continued[size_t(m)] = 1;
+    for (size_t o = 0; o < oa.size(); ++o) {
+        if (continued[o]) continue;
+        int32_t rides = -1;
+        for (int32_t bone = oa.bone[o]; bone >= 0 && size_t(bone) < a.size();
+             bone = a.parent[size_t(bone)]) {
+            if (continuation[size_t(bone)] >= 0) {
+                rides = continuation[size_t(bone)];
+                break;
+            }
+        }
+        const DRigid frame = toD(oa.frame[o]);
+        g.dyingOrgan.push_back(uint32_t(o));
+        g.dyingBone.push_back(rides);
+        g.dyingLocal.push_back(rides >= 0 ? compose(inverse(startWorld[size_t(rides)]), frame)
+                                          : frame);
+        g.dyingInverse.push_back(inverse(frame));
+    }
     return g;
+}
+
+// The plant of step k with only the organs in `keep` (in that order), for their mesh.
+turtle::Plant withOrgans(const turtle::Plant& plant, const std::vector<uint32_t>& keep) {
+    turtle::Plant out;
+    out.skeleton = plant.skeleton;
+    out.surfaceNames = plant.surfaceNames;
+    const turtle::Organs& from = plant.organs;
+    turtle::Organs& to = out.organs;
+    to.vertexStart.push_back(0);
+    for (uint32_t o : keep) {
+        to.kind.push_back(from.kind[o]);
+        to.bone.push_back(from.bone[o]);
+        to.frame.push_back(from.frame[o]);
+        to.scale.push_back(from.scale[o]);
+        to.material.push_back(from.material[o]);
+        to.module.push_back(from.module[o]);
+        to.surface.push_back(from.surface[o]);
+        to.polygonVertices.insert(to.polygonVertices.end(),
+                                  from.polygonVertices.begin() + from.vertexStart[o],
+                                  from.polygonVertices.begin() + from.vertexStart[o + 1]);
+        to.vertexStart.push_back(uint32_t(to.polygonVertices.size()));
+    }
+    return out;
 }
 
 // What a prepared step holds: plant k+1's topology, built once.
@@ -304,6 +359,8 @@ struct StepTopology {
     size_t tubeVertices = 0;
     size_t cageVertices = 0;
     std::vector<uint32_t> organVertexStart;  // per organ, into the organ part of the mesh
+    size_t dyingVertices = 0;                // first vertex of the dying organs (fade on)
+    std::vector<uint32_t> dyingVertexStart;  // per dying organ, from dyingVertices
 };
 
 }  // namespace
@@ -552,6 +609,9 @@ const turtle::SkinnedMesh& GrowthSequence::stepMesh(size_t step) const {
 size_t GrowthSequence::vertexCount(size_t step) const {
     return impl_->topology[step]->mesh.vertexCount();
 }
+size_t GrowthSequence::builtVertexCount(size_t step) const {
+    return impl_->topology[step]->dyingVertices;
+}
 size_t GrowthSequence::topologyBuilds() const { return impl_->builds; }
 
 std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
@@ -582,6 +642,25 @@ std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
                       std::to_string(t->organVertexStart.back()) +
                       " (turtle::buildOrgans changed its layout)")};
     turtle::appendMesh(t->mesh, organs);
+    t->dyingVertices = t->mesh.vertexCount();
+    const StepGeometry& g = m.geometry[step];
+    if (m.options.fadeDyingOrgans && !g.dyingOrgan.empty()) {
+        // The organs of step k that die, as step k built them, bound to the bones of plant
+        // k+1 they ride.
+        const turtle::Plant dying = withOrgans(m.steps[step].plant, g.dyingOrgan);
+        turtle::SkinnedMesh mesh = turtle::buildOrgans(dying, m.options.organs);
+        t->dyingVertexStart = organVertexStart(dying, m.options.organs);
+        if (t->dyingVertexStart.back() != mesh.vertexCount())
+            return {error("growth: the dying organs' mesh does not match their layout")};
+        const std::vector<uint16_t> joint = turtle::jointIndices(plant.skeleton);
+        for (size_t d = 0; d < g.dyingOrgan.size(); ++d) {
+            const int32_t bone = g.dyingBone[d];
+            const uint16_t j = bone >= 0 ? joint[size_t(bone)] : 0;
+            for (uint32_t v = t->dyingVertexStart[d]; v < t->dyingVertexStart[d + 1]; ++v)
+                mesh.joints[v] = {j, 0, 0, 0};
+        }
+        turtle::appendMesh(t->mesh, mesh);
+    }
     m.topology[step] = std::move(t);
     ++m.builds;
     return {};
@@ -671,6 +750,26 @@ std::vector<lsys::Diagnostic> GrowthSequence::frame(size_t step, double fraction
             }
         }
     };
+    // Dying organs: fixed on the bone they ride, shrinking from step k's size to zero.
+    auto fadeOrgans = [&](size_t begin, size_t endOrgan) {
+        const double size = 1 - s;
+        for (size_t d = begin; d < endOrgan; ++d) {
+            const int32_t bone = g.dyingBone[d];
+            const DRigid frame =
+                bone >= 0 ? compose(m.world[size_t(bone)], g.dyingLocal[d]) : g.dyingLocal[d];
+            const DRigid& back = g.dyingInverse[d];
+            const glm::dmat3 linear = rotationMatrix(frame.q) * rotationMatrix(back.q);
+            const dvec3 offset = rotationMatrix(frame.q) * (size * back.t) + frame.t;
+            for (uint32_t v = t.dyingVertexStart[d]; v < t.dyingVertexStart[d + 1]; ++v) {
+                const size_t i = t.dyingVertices + v;
+                positions[i] = toVec3(size * (linear * toD(t.mesh.positions[i])) + offset);
+                const dvec3 normal = linear * toD(t.mesh.normals[i]);
+                const double length = glm::length(normal);
+                normals[i] = toVec3(length > 0 ? normal / length : normal);
+            }
+        }
+    };
+    if (!t.dyingVertexStart.empty()) fadeOrgans(0, g.dyingOrgan.size());
     if (organs.size() < 256) {
         moveOrgans(0, organs.size());
     } else {

@@ -88,13 +88,19 @@ struct GrowthOptions {
     turtle::OrganOptions organs;  ///< as the still is built
     int subdivisionLevel = 2;     ///< refinement level of the tubes (0..4)
     Easing easing = Easing::Smoothstep;
+    /// Organs of step k that no organ of step k+1 continues (they die in the step) stay on
+    /// their bone and shrink from their step-k size to zero over the step, appended after plant
+    /// k+1's organs; off: they vanish at the step's start and a frame has exactly plant k+1's
+    /// built mesh layout.
+    bool fadeDyingOrgans = true;
 };
 
 /// A growth sequence: the plants of steps 0..n and, per step k (plant k -> plant k+1), its
 /// topology (plant k+1's cage and refinement, and its built mesh) built once, on the first
 /// frame asked of that step. frame() writes a frame's positions and normals into the
 /// caller's buffers, in the layout of plant k+1's built mesh (studio/plant_build.cpp: the
-/// refined tubes, then the organs), so a renderer makes one geometry per step from
+/// refined tubes, then the organs), followed by the organs that die in the step
+/// (GrowthOptions::fadeDyingOrgans), so a renderer makes one geometry per step from
 /// stepMesh(k) and updates its vertices per frame. Not thread-safe: frames of one sequence
 /// are computed one at a time (each frame is a pure function of (step, fraction), so several
 /// sequences may compute frames in parallel).
@@ -126,11 +132,15 @@ class GrowthSequence {
     bool prepared(size_t step) const;
     /// Frees step k's topology (it is rebuilt, and counted, if asked for again).
     void release(size_t step);
-    /// Step k's mesh (prepared): plant k+1's built mesh (refined tubes, then organs), whose
-    /// indices, uvs, influences and materials every frame of the step shares.
+    /// Step k's mesh (prepared): plant k+1's built mesh (refined tubes, then organs), then the
+    /// dying organs of step k (fadeDyingOrgans), whose indices, uvs, influences and materials
+    /// every frame of the step shares.
     const turtle::SkinnedMesh& stepMesh(size_t step) const;
     /// Vertices of step k's frames (prepared).
     size_t vertexCount(size_t step) const;
+    /// Vertices of plant k+1's built mesh (prepared): the frame's first vertices; the rest,
+    /// up to vertexCount(step), are the dying organs.
+    size_t builtVertexCount(size_t step) const;
     /// Step topologies (cage, refinement, mesh) built so far: one per step prepared, however
     /// many frames of it were computed.
     size_t topologyBuilds() const;

@@ -13,7 +13,9 @@
 //   radii exact), new bones have zero length at their attachment point (the parent's tip at
 //   step k, 1e-5), new axes zero width, new organs zero size (their mesh vertices at their
 //   attachment point, 1e-5) and matched organs step k's frames (1e-5);
-// - nothing dying in a step, the frame at fraction 0 covers step k's still's box (1e-4);
+// - the frame at fraction 0 covers step k's still's box (1e-4), on the growing grammar and
+//   on the default tree, whose dying leaves shrink out over the step (without that fade they
+//   are missing at fraction 0 and the box is smaller);
 // - joints stay joined in between (every child's base at its parent's tip, 1e-5, at
 //   fraction 0.37) and the steps join: fraction 1 of step k equals fraction 0 of step k+1
 //   for every bone of plant k+1 (1e-5);
@@ -207,12 +209,15 @@ TEST(Growth, MatchesBonesThroughAHomomorphism) {
 void checkFractionOne(GrowthSequence& s, size_t k) {
     const Still still = buildStill(s.plant(k + 1).plant, s.options());
     ASSERT_TRUE(s.prepare(k).empty());
-    ASSERT_EQ(s.vertexCount(k), still.mesh.vertexCount());
-    EXPECT_EQ(s.stepMesh(k).indices, still.mesh.indices);
+    // The frame starts with the still's layout; the dying organs (if any) follow.
+    ASSERT_EQ(s.builtVertexCount(k), still.mesh.vertexCount());
+    ASSERT_GE(s.stepMesh(k).indices.size(), still.mesh.indices.size());
+    EXPECT_TRUE(std::equal(still.mesh.indices.begin(), still.mesh.indices.end(),
+                           s.stepMesh(k).indices.begin()));
     std::vector<turtle::Vec3> positions(s.vertexCount(k)), normals(s.vertexCount(k));
     ASSERT_TRUE(s.frame(k, 1.0, positions, normals).empty());
     double worstPosition = 0, worstNormal = 0;
-    for (size_t v = 0; v < positions.size(); ++v) {
+    for (size_t v = 0; v < still.mesh.vertexCount(); ++v) {
         worstPosition = std::max(worstPosition, distance(positions[v], still.mesh.positions[v]));
         worstNormal = std::max(worstNormal, distance(normals[v], still.frameNormals[v]));
     }
@@ -294,7 +299,7 @@ TEST(Growth, FractionZeroKeepsStepKAndCollapsesWhatIsNew) {
         std::vector<turtle::Vec3> positions(s.vertexCount(k)), normals(s.vertexCount(k));
         ASSERT_TRUE(s.frame(k, 0.0, positions, normals).empty());
         const turtle::SkinnedMesh organs = turtle::buildOrgans(b, s.options().organs);
-        const size_t tubes = s.vertexCount(k) - organs.vertexCount();
+        const size_t tubes = s.builtVertexCount(k) - organs.vertexCount();
         // Organ vertices in order: find each organ's by walking buildOrgans' per-organ meshes.
         size_t v = tubes;
         for (size_t o = 0; o < b.organs.size(); ++o) {
@@ -318,7 +323,8 @@ TEST(Growth, FractionZeroKeepsStepKAndCollapsesWhatIsNew) {
             }
             v += count;
         }
-        EXPECT_EQ(v, s.vertexCount(k));
+        EXPECT_EQ(v, s.builtVertexCount(k));
+        EXPECT_EQ(s.vertexCount(k), s.builtVertexCount(k)) << "nothing dies in this grammar";
         // The tube cage: vertices bound to a new axis's bones only lie within the minimum
         // radius (times the miter) of its attachment point, or the tip cap above it.
         const turtle::Cage cage = turtle::buildTubes(p, s.options().tubes);
@@ -417,11 +423,10 @@ TEST(Growth, TheTopologyIsBuiltOncePerStep) {
     EXPECT_EQ(s.topologyBuilds(), s.stepCount() + 1);
 }
 
-TEST(Growth, FractionZeroHasStepKsExtent) {
-    // Nothing dies in this grammar, so the frame at fraction 0 of step k (plant k+1's
-    // topology, new parts collapsed) covers the same box as step k's still, to 1e-4.
-    const lsys::Grammar g = parse(kGrowing);
-    GrowthSequence s = sequence(g);
+void checkExtentAtZero(const lsys::Grammar& g, bool fade, bool expectEqual) {
+    GrowthOptions options;
+    options.fadeDyingOrgans = fade;
+    GrowthSequence s = sequence(g, options);
     auto bounds = [](std::span<const turtle::Vec3> p) {
         std::array<float, 6> b{1e30f, 1e30f, 1e30f, -1e30f, -1e30f, -1e30f};
         for (const turtle::Vec3& v : p) {
@@ -436,8 +441,48 @@ TEST(Growth, FractionZeroHasStepKsExtent) {
         std::vector<turtle::Vec3> positions(s.vertexCount(k)), normals(s.vertexCount(k));
         ASSERT_TRUE(s.frame(k, 0.0, positions, normals).empty());
         const std::array<float, 6> a = bounds(still.mesh.positions), b = bounds(positions);
-        for (int i = 0; i < 6; ++i) EXPECT_NEAR(a[i], b[i], 1e-4) << "step " << k << " " << i;
+        double worst = 0;
+        for (int i = 0; i < 6; ++i) worst = std::max(worst, std::abs(double(a[i]) - b[i]));
+        if (expectEqual) {
+            EXPECT_LE(worst, 1e-4) << "step " << k;
+        } else if (k == 1) {
+            EXPECT_GT(worst, 1e-2) << "the dying leaves are missing at step 1";
+        }
+        if (!fade) {
+            EXPECT_EQ(s.vertexCount(k), s.builtVertexCount(k));
+            continue;
+        }
+        // The dying organs at fraction 0 are step k's: each vertex is one of the still's
+        // (1e-5); at fraction 1 each has shrunk to one point (runs of equal positions, at most
+        // one run per dying organ).
+        const std::vector<int32_t>& organ = s.match(k).organ;
+        const size_t dying =
+            s.plant(k).plant.organs.size() -
+            size_t(std::count_if(organ.begin(), organ.end(), [](int32_t m) { return m >= 0; }));
+        for (size_t v = s.builtVertexCount(k); v < s.vertexCount(k); ++v) {
+            double nearest = 1e30;
+            for (const turtle::Vec3& p : still.mesh.positions)
+                nearest = std::min(nearest, distance(p, positions[v]));
+            EXPECT_LE(nearest, 1e-5) << "step " << k << " vertex " << v;
+        }
+        ASSERT_TRUE(s.frame(k, 1.0, positions, normals).empty());
+        size_t runs = 0;
+        for (size_t v = s.builtVertexCount(k); v < s.vertexCount(k); ++v)
+            runs += v == s.builtVertexCount(k) || distance(positions[v], positions[v - 1]) > 1e-6;
+        EXPECT_LE(runs, dying) << "step " << k;
+        EXPECT_EQ(runs > 0, dying > 0);
     }
+}
+
+TEST(Growth, FractionZeroHasStepKsExtent) {
+    // The frame at fraction 0 of step k (plant k+1's topology, new parts collapsed, dying
+    // organs at full size) covers the same box as step k's still, to 1e-4. Nothing dies in the
+    // growing grammar; in the default tree internode leaves die at age 2 (from step 1 to 2 they
+    // hold the box's extent), so without the fade the box at step 1 is smaller.
+    checkExtentAtZero(parse(kGrowing), true, true);
+    const lsys::Grammar tree = parseFile(SYLVA_EXAMPLES_DIR "/default_tree.lsys");
+    checkExtentAtZero(tree, true, true);
+    checkExtentAtZero(tree, false, false);
 }
 
 TEST(Growth, Easing) {
