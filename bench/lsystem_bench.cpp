@@ -263,6 +263,16 @@ void BM_ContextSensitive(benchmark::State& state) {
     benchLastStep(state, "BM_ContextSensitive", kFig1_31a, kContextSteps - 1, size_t{11'751'299});
 }
 
+/// One step of contexts matched across 200,000 ignored modules (`ignore: B`, an axiom of
+/// 200,000 B then A, `A < B --> C` and `B > A --> D`): every B's context walk crosses the run
+/// of B. Took 21-23 s when each walk stepped module by module; the walks are now precomputed
+/// once per step (lsystem/context.h).
+void BM_ContextOverIgnored(benchmark::State& state) {
+    static const std::string text = "ignore: B\naxiom: " + std::string(200000, 'B') +
+                                    "A\nA < B --> C\nB > A --> D\n";
+    benchLastStep(state, "BM_ContextOverIgnored", text.c_str(), 0, size_t{200'001});
+}
+
 /// Writes the 24-million-module Fig 1.24a string as text into a reserved std::string.
 void BM_Bracketed_Text(benchmark::State& state) {
     std::string error;
@@ -323,6 +333,12 @@ BENCHMARK(BM_Bracketed_D0L)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Bracketed_Text)->Iterations(8)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ContextOverIgnored)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Iterations(10)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Parametric_Monopodial)
     ->ArgName("threads")
     ->Arg(1)

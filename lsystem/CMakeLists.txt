@@ -3,6 +3,7 @@ add_library(sylva_lsystem STATIC
     source.cpp
     expr.cpp
     parse.cpp
+    context.cpp
     derive.cpp
     text.cpp
     lstring.cpp

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <thread>
 
+#include "lsystem/context.h"
+#include "lsystem/limits.h"
 #include "lsystem/vm.h"
 
 namespace sylva::lsys {
@@ -17,7 +19,7 @@ namespace {
 constexpr uint32_t kNoMatch = 0xffffffffu;
 constexpr size_t kParallelThreshold = 1u << 16;  // below this a step runs on one thread
 constexpr uint64_t kPhaseProductions = 0;
-constexpr uint64_t kPhaseDecomposition = 1;   // + pass number
+constexpr uint64_t kPhaseDecomposition = 1;    // + pass number
 constexpr uint64_t kPhaseHomomorphism = 1000;  // + pass number
 constexpr uint64_t kChoiceSalt = 0x5a17c0de5eedull;
 constexpr uint64_t kLoopBudget = 10'000'000;  // backward jumps one module's code may take
@@ -51,8 +53,8 @@ Plan makePlan(const RuleSet& rules, size_t nsym) {
         for (uint32_t k = b; k < e; ++k) {
             const Production& p = rules.productions[rules.bySym[k]];
             plan.maxLen[s] = std::max<uint32_t>(plan.maxLen[s], p.successor.size());
-            plan.maxParams[s] =
-                std::max<uint32_t>(plan.maxParams[s], static_cast<uint32_t>(p.successor.params.size()));
+            plan.maxParams[s] = std::max<uint32_t>(
+                plan.maxParams[s], static_cast<uint32_t>(p.successor.params.size()));
             if (!p.contextFree()) plan.needsBrackets = true;
             if (p.assignsGlobals) plan.sequential = true;
         }
@@ -67,37 +69,14 @@ Plan makePlan(const RuleSet& rules, size_t nsym) {
     return plan;
 }
 
-/// For each bracket, the index of its partner; kNoMatch for an unmatched `]`, size() for an
-/// unmatched `[`. Context matching jumps over branches with it instead of rescanning.
-void bracketTable(const LString& s, FlatArray<uint32_t>& match) {
-    size_t n = s.size();
-    match.resize(n);  // only the entries of brackets are written, and only they are read
-    std::vector<uint32_t> stack;
-    for (size_t i = 0; i < n; ++i) {
-        uint32_t c = s.sym[i];
-        if (c == kSymPush) {
-            stack.push_back(static_cast<uint32_t>(i));
-        } else if (c == kSymPop) {
-            if (stack.empty()) {
-                match[i] = kNoMatch;
-            } else {
-                match[i] = stack.back();
-                match[stack.back()] = static_cast<uint32_t>(i);
-                stack.pop_back();
-            }
-        }
-    }
-    for (uint32_t open : stack) match[open] = static_cast<uint32_t>(n);
-}
-
 struct Job {
     const Grammar* g = nullptr;
     const RuleSet* rules = nullptr;
     const Plan* plan = nullptr;
     const LString* in = nullptr;
-    const LString* ctx = nullptr;         // string the contexts are matched in
-    const uint32_t* ctxIndex = nullptr;   // in-module -> ctx-module (null: identity)
-    const FlatArray<uint32_t>* match = nullptr;  // bracket table of ctx
+    const LString* ctx = nullptr;            // string the contexts are matched in
+    const uint32_t* ctxIndex = nullptr;      // in-module -> ctx-module (null: identity)
+    const ContextTables* context = nullptr;  // where context walks in ctx stop
     uint64_t seed = 0;
     uint64_t step = 0;
     uint64_t phase = 0;
@@ -125,7 +104,8 @@ Job makeJob(const Grammar& g, const RuleSet& rules, const Plan& plan, const LStr
     job.provenance = opt.provenance;
     job.maxModules = opt.maxModules;
     job.maxBytes = opt.maxBytes;
-    job.threads = opt.threads != 0 ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
+    job.threads =
+        opt.threads != 0 ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
     job.stepNumber = step;
     return job;
 }
@@ -158,7 +138,7 @@ enum class Mode {
 
 /// Rewrites modules [b, e) of job.in into a Target.
 class ChunkRewriter {
-public:
+  public:
     ChunkRewriter(const Job& job, const Target& target, Mode mode = Mode::Direct,
                   uint32_t* choices = nullptr)
         : job_(job), t_(target), mode_(mode), choices_(choices) {
@@ -200,7 +180,7 @@ public:
     const ChunkError& error() const { return error_; }
     uint64_t applied() const { return applied_; }
 
-private:
+  private:
     bool reserve(size_t modules, size_t params) {
         if (o_ + modules > t_.capModules || po_ + params > t_.capParams) {
             error_.failed = true;
@@ -263,8 +243,9 @@ private:
                 if (env_.loopLimitHit) {
                     fail(p, "a loop ran more than 10 million times");
                 } else {
-                    fail(p, fmt::format("parameter {} of '{}' became {}", paramPosition(t, x.param),
-                                        moduleName(t, x.param), std::isnan(v) ? "NaN" : "infinite"));
+                    fail(p,
+                         fmt::format("parameter {} of '{}' became {}", paramPosition(t, x.param),
+                                     moduleName(t, x.param), std::isnan(v) ? "NaN" : "infinite"));
                 }
                 return;
             }
@@ -291,35 +272,20 @@ private:
         error_.message = std::move(message);
     }
 
-    // Left context (ABOP section 1.8): walk toward the root, skipping ignored symbols and
-    // whole bracketed branches, stepping out of the current branch at `[`.
+    // Left context (ABOP section 1.8): toward the root, skipping ignored symbols and whole
+    // bracketed branches, stepping out of the current branch at `[`; the walk from each module
+    // is precomputed (lsystem/context.h), so a context of k modules costs k lookups.
     bool matchLeft(const Production& p, size_t ci, double* frame) const {
         const LString& cs = *job_.ctx;
-        const FlatArray<uint32_t>& match = *job_.match;
-        const std::vector<uint8_t>& skip = job_.g->contextSkip;
+        const uint32_t* left = job_.context->left.data();
         size_t pos = ci;
         uint32_t off = p.leftArity;
         for (size_t k = p.left.size(); k-- > 0;) {
             const Pattern& q = p.left[k];
             off -= q.arity;
-            size_t j = pos;
-            for (;;) {
-                if (j == 0) {
-                    if (!job_.g->ring) return false;
-                    return false;  // ring L-systems: later, see docs/grammar.md
-                }
-                --j;
-                uint32_t s = cs.sym[j];
-                if (s == kSymPop) {
-                    uint32_t m = match[j];
-                    if (m == kNoMatch) return false;
-                    j = m;  // the loop's --j steps before the `[`
-                    continue;
-                }
-                if (s == kSymPush) continue;
-                if (s < skip.size() && skip[s]) continue;
-                break;
-            }
+            // Ring L-systems (a left walk wrapping around the end): later, see docs/grammar.md.
+            uint32_t j = left[pos];
+            if (j == kNoContext) return false;
             if (cs.sym[j] != q.sym || cs.paramCount(j) != q.arity) return false;
             const double* src = cs.params.data() + cs.paramStart[j];
             for (uint32_t a = 0; a < q.arity; ++a) frame[off + a] = src[a];
@@ -328,28 +294,15 @@ private:
         return true;
     }
 
-    // Right context: skip ignored symbols and whole branches the pattern does not name; fail
-    // at the `]` that closes the current branch.
+    // Right context: skipping ignored symbols and whole branches the pattern does not name;
+    // failing at the `]` that closes the current branch (precomputed like the left walk).
     bool matchRight(const Production& p, size_t ci, double* frame, uint32_t off) const {
         const LString& cs = *job_.ctx;
-        const FlatArray<uint32_t>& match = *job_.match;
-        const std::vector<uint8_t>& skip = job_.g->contextSkip;
-        size_t n = cs.size();
+        const uint32_t* right = job_.context->right.data();
         size_t pos = ci;
         for (const Pattern& q : p.right) {
-            size_t j = pos + 1;
-            for (;; ++j) {
-                if (j >= n) return false;
-                uint32_t s = cs.sym[j];
-                if (s == kSymPush) {
-                    j = match[j];  // the loop's ++j steps past the `]`
-                    if (j >= n) return false;
-                    continue;
-                }
-                if (s == kSymPop) return false;
-                if (s < skip.size() && skip[s]) continue;
-                break;
-            }
+            uint32_t j = right[pos];
+            if (j == kNoContext) return false;
             if (cs.sym[j] != q.sym || cs.paramCount(j) != q.arity) return false;
             const double* src = cs.params.data() + cs.paramStart[j];
             for (uint32_t a = 0; a < q.arity; ++a) frame[off + a] = src[a];
@@ -368,8 +321,7 @@ private:
         for (uint32_t a = 0; a < p.pred.arity; ++a) frame[p.leftArity + a] = src[a];
         size_t ci = job_.ctxIndex ? job_.ctxIndex[i] : i;
         if (!p.left.empty() && !matchLeft(p, ci, frame)) return false;
-        if (!p.right.empty() && !matchRight(p, ci, frame, p.leftArity + p.pred.arity))
-            return false;
+        if (!p.right.empty() && !matchRight(p, ci, frame, p.leftArity + p.pred.arity)) return false;
         if (!p.pre.present() && !p.cond.present()) return true;
         for (uint32_t k = p.formals; k < p.frameSize; ++k) frame[k] = 0.0;
         env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^ mix64(pi + 1);
@@ -453,13 +405,13 @@ private:
                 }
             }
             size_t offset = 0;
-            for (size_t c = 0; c < pick; ++c)
-                offset += rules.productions[candidates_[c]].frameSize;
+            for (size_t c = 0; c < pick; ++c) offset += rules.productions[candidates_[c]].frameSize;
             chosen = candidates_[pick];
             const Production& p = rules.productions[candidates_[pick]];
             std::copy_n(candidateFrames_.data() + offset, p.frameSize, frame);
         }
-        if (mode_ == Mode::Count) choices_[i] = chosen < 0 ? kNoMatch : static_cast<uint32_t>(chosen);
+        if (mode_ == Mode::Count)
+            choices_[i] = chosen < 0 ? kNoMatch : static_cast<uint32_t>(chosen);
         if (chosen < 0) {
             copy(i);
             return;
@@ -547,8 +499,7 @@ uint64_t bytesFor(uint64_t modules, uint64_t params, bool provenance) {
     return modules * (sizeof(uint32_t) * (provenance ? 3 : 2)) + params * sizeof(double);
 }
 
-Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params,
-                      bool memory = false) {
+Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params, bool memory = false) {
     Diagnostic d;
     if (!job.g->files.empty()) d.file = job.g->files[0];
     uint64_t bytes = bytesFor(modules, params, job.provenance) + job.in->bytesReserved();
@@ -566,8 +517,8 @@ Diagnostic limitError(const Job& job, uint64_t modules, uint64_t params,
     return d;
 }
 
-Diagnostic productionError(const Grammar& g, const Production& p, int step,
-                           const std::string& what, const char* kind) {
+Diagnostic productionError(const Grammar& g, const Production& p, int step, const std::string& what,
+                           const char* kind) {
     Diagnostic d;
     if (p.loc.file < g.files.size()) d.file = g.files[p.loc.file];
     d.line = p.loc.line;
@@ -643,8 +594,8 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
                     job, memoryCap ? total.modules : std::max(total.modules, job.maxModules + 1),
                     total.params, memoryCap));
             } else {
-                result.errors.push_back(productionError(*job.g, *e.prod, job.stepNumber,
-                                                        e.message, rulesKind(*job.g, job.rules)));
+                result.errors.push_back(productionError(*job.g, *e.prod, job.stepNumber, e.message,
+                                                        rulesKind(*job.g, job.rules)));
             }
             return true;
         }
@@ -722,8 +673,8 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
     std::fill(applied.begin(), applied.end(), 0);
     if (overLimit(total.modules, total.params) || total.modules > 0xfffffff0ull ||
         total.params > 0xfffffff0ull) {
-        result.errors.push_back(limitError(job, total.modules, total.params,
-                                           total.modules <= job.maxModules));
+        result.errors.push_back(
+            limitError(job, total.modules, total.params, total.modules <= job.maxModules));
         return result;
     }
     sizeBuffer(total.modules, total.params);
@@ -784,7 +735,6 @@ Diagnostic blockError(const Grammar& g, const char* block, const std::string& wh
     return d;
 }
 
-
 }  // namespace
 
 Derivation::Derivation(const Grammar& g, DeriveOptions o) : grammar_(&g), options_(std::move(o)) {}
@@ -798,14 +748,14 @@ std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, ui
                                   FlatArray<uint32_t>& choices) {
     if (g.decomposition.empty()) return {};
     Plan plan = makePlan(g.decomposition, g.symbols.size());
-    FlatArray<uint32_t> match;
+    ContextTables context;
     for (uint32_t pass = 0; pass < g.decomposition.maxDepth; ++pass) {
-        Job job = makeJob(g, g.decomposition, plan, s, opt, seed, step,
-                          kPhaseDecomposition + pass, globals);
+        Job job = makeJob(g, g.decomposition, plan, s, opt, seed, step, kPhaseDecomposition + pass,
+                          globals);
         job.provenance = !s.origin.empty() || opt.provenance;
         if (plan.needsBrackets) {
-            bracketTable(s, match);
-            job.match = &match;
+            buildContextTables(s, g.contextSkip, context);
+            job.context = &context;
         }
         tmp.clear();
         PassResult r = rewritePass(job, tmp, choices);
@@ -837,7 +787,8 @@ Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions optio
     if (grammar.start.present()) {
         execute(grammar.program.code.data(), grammar.start, nullptr, env);
         if (env.loopLimitHit) {
-            r.diagnostics.push_back(blockError(grammar, "Start", "a loop ran more than 10 million times"));
+            r.diagnostics.push_back(
+                blockError(grammar, "Start", "a loop ran more than 10 million times"));
             return r;
         }
     }
@@ -850,7 +801,8 @@ Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions optio
             if (!grammar.files.empty()) diag.file = grammar.files[grammar.axiomLoc.file];
             diag.line = grammar.axiomLoc.line;
             diag.col = grammar.axiomLoc.col;
-            diag.message = fmt::format("axiom parameter became {}", std::isnan(v) ? "NaN" : "infinite");
+            diag.message =
+                fmt::format("axiom parameter became {}", std::isnan(v) ? "NaN" : "infinite");
             r.diagnostics.push_back(diag);
             return r;
         }
@@ -858,7 +810,8 @@ Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions optio
     }
     if (d.options_.provenance) {
         d.current_.origin.resize(d.current_.size());
-        for (size_t i = 0; i < d.current_.size(); ++i) d.current_.origin[i] = static_cast<uint32_t>(i);
+        for (size_t i = 0; i < d.current_.size(); ++i)
+            d.current_.origin[i] = static_cast<uint32_t>(i);
     }
     FlatArray<uint32_t> choices;
     std::vector<Diagnostic> errs = decompose(grammar, d.options_, d.seed_, 0, d.globals_.data(),
@@ -897,8 +850,8 @@ std::vector<Diagnostic> Derivation::step() {
     Job job = makeJob(g, g.productions, plan, current_, options_, seed_, stepNumber,
                       kPhaseProductions, globals_.data());
     if (plan.needsBrackets) {
-        bracketTable(current_, match_);
-        job.match = &match_;
+        buildContextTables(current_, g.contextSkip, context_);
+        job.context = &context_;
     }
     next_.clear();
     PassResult r = rewritePass(job, next_, choices_);
@@ -926,8 +879,8 @@ std::vector<Diagnostic> Derivation::step() {
     st.params = current_.params.size();
     st.bytes = current_.bytesUsed();
     stats_.push_back(st);
-    working = std::max(working, current_.bytesReserved() + next_.bytesReserved() +
-                                    scratch_.bytesReserved());
+    working = std::max(working,
+                       current_.bytesReserved() + next_.bytesReserved() + scratch_.bytesReserved());
     peakBytes_ = std::max(peakBytes_, working);
     return {};
 }
@@ -953,26 +906,27 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
         return r;
     }
     Plan plan = makePlan(g.homomorphism, g.symbols.size());
-    FlatArray<uint32_t> match;
-    if (plan.needsBrackets) bracketTable(s, match);
+    ContextTables context;
+    if (plan.needsBrackets) buildContextTables(s, g.contextSkip, context);
     uint64_t seed = g.homomorphism.seed.value_or(options.seed.value_or(g.seed.value_or(0)));
     // The homomorphism reads the derivation's globals; what it assigns stays in this copy,
     // since interpreting a string must not change the derivation.
-    std::vector<double> globals = globalValues != nullptr && globalValues->size() == g.globals.size()
-                                      ? *globalValues
-                                      : std::vector<double>(g.globals.size(), 0.0);
+    std::vector<double> globals =
+        globalValues != nullptr && globalValues->size() == g.globals.size()
+            ? *globalValues
+            : std::vector<double>(g.globals.size(), 0.0);
     LString cur, next;
     FlatArray<uint32_t> choices;
     const LString* in = &s;
     bool multi = g.homomorphism.maxDepth > 1;
     for (uint32_t pass = 0; pass < g.homomorphism.maxDepth; ++pass) {
-        Job job = makeJob(g, g.homomorphism, plan, *in, options, seed, 0,
-                          kPhaseHomomorphism + pass, globals.data());
+        Job job = makeJob(g, g.homomorphism, plan, *in, options, seed, 0, kPhaseHomomorphism + pass,
+                          globals.data());
         // Contexts are always matched in the derived string, not in what the homomorphism
         // made of it (cpfg manual 4.3.2): later passes map each module back to its origin.
         job.ctx = &s;
         job.ctxIndex = pass == 0 ? nullptr : in->origin.data();
-        job.match = plan.needsBrackets ? &match : nullptr;
+        job.context = plan.needsBrackets ? &context : nullptr;
         job.provenance = multi || options.provenance;
         next.clear();
         PassResult pr = rewritePass(job, next, choices);

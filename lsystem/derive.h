@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "lsystem/context.h"
 #include "lsystem/diagnostic.h"
 #include "lsystem/grammar.h"
 #include "lsystem/lstring.h"
@@ -20,28 +21,28 @@ using QueryHook = std::function<void(LString& string, int step)>;
 
 /// How to run a derivation.
 struct DeriveOptions {
-    std::optional<int> steps;        ///< overrides the grammar's derivation length
-    std::optional<uint64_t> seed;    ///< overrides the grammar's seed
+    std::optional<int> steps;          ///< overrides the grammar's derivation length
+    std::optional<uint64_t> seed;      ///< overrides the grammar's seed
     uint64_t maxModules = 50'000'000;  ///< a step that would exceed this fails before allocating
-    uint64_t maxBytes = 0;           ///< limit on the string's memory (0: none); checked before
-                                     ///< allocating
-    bool provenance = false;         ///< fill LString::origin
-    unsigned threads = 0;            ///< worker threads (0: all cores); the result is the same
-    QueryHook queryHook;             ///< optional, see QueryHook
+    uint64_t maxBytes = 0;             ///< limit on the string's memory (0: none); checked before
+                                       ///< allocating
+    bool provenance = false;           ///< fill LString::origin
+    unsigned threads = 0;              ///< worker threads (0: all cores); the result is the same
+    QueryHook queryHook;               ///< optional, see QueryHook
 };
 
 /// Figures for one derivation step.
 struct StepStats {
-    int step = 0;          ///< 1-based step number
-    double seconds = 0;    ///< wall time of the step, decomposition and cut included
-    size_t modules = 0;    ///< modules after the step
-    size_t params = 0;     ///< parameters after the step
-    size_t bytes = 0;      ///< memory held by the string after the step
+    int step = 0;        ///< 1-based step number
+    double seconds = 0;  ///< wall time of the step, decomposition and cut included
+    size_t modules = 0;  ///< modules after the step
+    size_t params = 0;   ///< parameters after the step
+    size_t bytes = 0;    ///< memory held by the string after the step
 };
 
 /// A derivation in progress: holds the grammar's global variables and the current string.
 class Derivation {
-public:
+  public:
     /// Runs the Start block, builds the axiom and decomposes it. Fails on evaluation errors.
     static Result<Derivation> begin(const Grammar& grammar, DeriveOptions options = {});
 
@@ -70,7 +71,7 @@ public:
     /// Current values of the global variables, by slot (Grammar::globals).
     const std::vector<double>& globals() const { return globals_; }
 
-private:
+  private:
     Derivation(const Grammar& g, DeriveOptions o);
     const Grammar* grammar_;
     DeriveOptions options_;
@@ -79,9 +80,9 @@ private:
     int stepsTotal_ = 0;
     LString current_;
     LString next_;
-    LString scratch_;                // decomposition passes
-    FlatArray<uint32_t> choices_;    // productions chosen in a step's counting pass
-    FlatArray<uint32_t> match_;      // bracket-match table of the current string
+    LString scratch_;              // decomposition passes
+    FlatArray<uint32_t> choices_;  // productions chosen in a step's counting pass
+    ContextTables context_;        // where context walks in the current string stop
     std::vector<double> globals_;
     std::vector<StepStats> stats_;
     size_t peakBytes_ = 0;

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -281,6 +282,63 @@ TEST(SourceText, CarriageReturnOnlyLinesAreLines) {
     EXPECT_EQ(r.diagnostics[0].line, 3u);
     EXPECT_EQ(r.diagnostics[0].col, 9u);
     EXPECT_EQ(r.diagnostics[0].lineText, "F --> G(q)");
+}
+
+// ---- context matching is linear in the string ---------------------------------------------
+
+std::string deriveText(const std::string& grammar, int steps) {
+    Result<Grammar> g = parseGrammarString(grammar, "context.lsys");
+    EXPECT_TRUE(g.ok()) << (g.ok() ? "" : g.diagnostics[0].message);
+    if (!g.ok()) return "<parse error>";
+    DeriveOptions o;
+    o.steps = steps;
+    Result<LString> s = derive(*g.value, o);
+    EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.diagnostics[0].message);
+    return s.ok() ? toText(*s.value, *g.value) : "<derive error>";
+}
+
+TEST(ContextMatching, IgnoredModulesOnBothSides) {
+    // ignore: B. Left of each of the first three B (over ignored B) is A: C. The last three
+    // see X on their left, not A, and A on their right (over ignored B): D.
+    EXPECT_EQ(deriveText("ignore: B\naxiom: ABBBXBBBA\nA < B --> C\nB > A --> D\n", 1),
+              "ACCCXDDDA");
+}
+
+TEST(ContextMatching, LeftContextSkipsSiblingBranchesAndStepsOutOfItsOwn) {
+    // A[B][B]B[B]X: the B in the first branch steps out at `[` and finds A; the second skips
+    // the first branch whole; the third (on the axis) skips both; the fourth steps out of its
+    // branch and finds the third B, which is not A.
+    EXPECT_EQ(deriveText("axiom: A[B][B]B[B]X\nA < B --> C\n", 1), "A[C][C]C[B]X");
+}
+
+TEST(ContextMatching, RightContextSkipsBranchesAndStopsAtTheClosingBracket) {
+    // B[X]A: B's right context skips the branch and is A; X's right walk ends at `]`.
+    EXPECT_EQ(deriveText("axiom: B[X]A\nB > A --> D\nX > A --> E\n", 1), "D[X]A");
+    // Ignored symbols inside and around branches: + and - are skipped, the branch [+F] too.
+    EXPECT_EQ(deriveText("ignore: + -\naxiom: A+[+F]-B\nA < B --> C\nA > B --> D\n", 1),
+              "D+[+F]-C");
+}
+
+TEST(ContextMatching, MultiModuleContextsWithParameters) {
+    // A(1) B(2) [C] D(3): D's left context `A(x) B(y)` walks B (over the branch) then A.
+    EXPECT_EQ(deriveText("axiom: A(1)B(2)[C]D(3)\nA(x) B(y) < D(z) --> E(x+y+z)\n", 1),
+              "A(1)B(2)[C]E(6)");
+    // Step 1 makes A][B (both brackets unmatched). In step 2, B's left walk steps out at the
+    // `[` and ends at the unmatched `]`; A's right walk ends at the `]`: nothing applies.
+    EXPECT_EQ(deriveText("axiom: AXB\nX --> ][\nA < B --> C\nA > B --> D\n", 2), "A][B");
+}
+
+TEST(ContextMatching, TwoHundredThousandIgnoredModulesTakeOneLinearStep) {
+    // The input: each B's left walk reaches the start (no A), its right walk skips
+    // every B after it and finds A: all become D. Took 21-23 s before the walks were
+    // precomputed; the bound here is generous for a loaded machine and a sanitizer build.
+    std::string text =
+        "ignore: B\naxiom: " + std::string(200000, 'B') + "A\nA < B --> C\nB > A --> D\n";
+    auto t0 = std::chrono::steady_clock::now();
+    std::string out = deriveText(text, 1);
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(out, std::string(200000, 'D') + "A");
+    EXPECT_LT(seconds, 5.0);
 }
 
 }  // namespace
