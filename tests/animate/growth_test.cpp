@@ -459,11 +459,14 @@ void checkExtentAtZero(const lsys::Grammar& g, bool fade, bool expectEqual) {
         const size_t dying =
             s.plant(k).plant.organs.size() -
             size_t(std::count_if(organ.begin(), organ.end(), [](int32_t m) { return m >= 0; }));
+        const size_t stillOrgans =
+            still.mesh.vertexCount() -
+            turtle::buildOrgans(s.plant(k).plant, s.options().organs).vertexCount();
         for (size_t v = s.builtVertexCount(k); v < s.vertexCount(k); ++v) {
-            double nearest = 1e30;
-            for (const turtle::Vec3& p : still.mesh.positions)
-                nearest = std::min(nearest, distance(p, positions[v]));
-            EXPECT_LE(nearest, 1e-5) << "step " << k << " vertex " << v;
+            bool found = false;
+            for (size_t i = stillOrgans; i < still.mesh.vertexCount() && !found; ++i)
+                found = distance(still.mesh.positions[i], positions[v]) <= 1e-5;
+            EXPECT_TRUE(found) << "step " << k << " vertex " << v;
         }
         ASSERT_TRUE(s.frame(k, 1.0, positions, normals).empty());
         size_t runs = 0;
