@@ -4,16 +4,17 @@
 #include "render/image.h"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <system_error>
+
+#include "turtle/atomic_file.h"
 
 namespace sylva::render {
 
@@ -31,14 +32,8 @@ std::string lowerExtension(const fs::path& path) {
     return ext;
 }
 
-std::atomic<unsigned> gTempCounter{0};
-
-/// A temporary name beside `path` that keeps its extension (OpenImageIO picks the writer by it).
-fs::path tempName(const fs::path& path) {
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    return dir / fmt::format(".{}.tmp-{}-{}{}", path.stem().string(), ::getpid(),
-                             gTempCounter++, path.extension().string());
-}
+// Rows converted and written at a time, so that no second copy of a large image is made.
+constexpr int kRowsPerWrite = 64;
 
 }  // namespace
 
@@ -100,21 +95,16 @@ std::vector<uint8_t> displayBytes(const Image& image, float exposure) {
 }
 
 std::vector<lsys::Diagnostic> checkWritable(const fs::path& path) {
-    std::vector<lsys::Diagnostic> errors;
     lsys::Result<ImageFormat> f = formatForPath(path);
     if (!f.ok()) return f.diagnostics;
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) {
-        errors.push_back(error(path, fmt::format("the directory '{}' does not exist",
-                                                 dir.string())));
-    } else if (::access(dir.c_str(), W_OK) != 0) {
-        errors.push_back(error(path, fmt::format("the directory '{}' is not writable",
-                                                 dir.string())));
-    } else if (fs::is_directory(path, ec)) {
-        errors.push_back(error(path, "the output is a directory"));
-    }
-    return errors;
+    return turtle::checkOutputTarget(path);
+}
+
+uint64_t imageBytes(int width, int height, int extraChannels) {
+    const uint64_t pixels = uint64_t(width) * uint64_t(height);
+    // The float image, and one band of rows converted for the writer.
+    return pixels * uint64_t(4 + extraChannels) * sizeof(float) +
+           uint64_t(width) * kRowsPerWrite * uint64_t(4 + extraChannels) * sizeof(float);
 }
 
 std::vector<lsys::Diagnostic> writeImage(const fs::path& path, const Image& image,
@@ -124,33 +114,34 @@ std::vector<lsys::Diagnostic> writeImage(const fs::path& path, const Image& imag
     if (image.width <= 0 || image.height <= 0 || image.channelCount() < 4)
         return {error(path, "the image is empty")};
 
-    const fs::path tmp = tempName(path);
     std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path.string());
     if (!out)
         return {error(path, fmt::format("OpenImageIO cannot write this format: {}",
                                         OIIO::geterror()))};
-    bool ok = false;
-    if (*format.value == ImageFormat::Exr) {
-        OIIO::ImageSpec spec(image.width, image.height, image.channelCount(),
-                             options.floatExr ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+    lsys::Result<turtle::OutputFile> file = turtle::OutputFile::create(path);
+    if (!file.ok()) return file.diagnostics;
+    // OpenImageIO writes into the temporary through our stream (it never names or opens a
+    // file of its own), so the temporary is the one turtle/atomic_file.h knows about.
+    OIIO::Filesystem::IOFile proxy(file.value->stream(), OIIO::Filesystem::IOProxy::Write);
+    // libtiff reads back what it wrote, which a write-only stream cannot give: TIFF is written
+    // by the temporary's name instead (the same file).
+    const bool viaProxy = out->supports("ioproxy") != 0 && *format.value != ImageFormat::Tiff;
+
+    const int W = image.width, H = image.height, nc = image.channelCount();
+    const bool exr = *format.value == ImageFormat::Exr;
+    const bool alpha = *format.value != ImageFormat::Jpeg;
+    OIIO::ImageSpec spec;
+    if (exr) {
+        spec = OIIO::ImageSpec(W, H, nc,
+                               options.floatExr ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
         spec.channelnames = image.channels;
         spec.alpha_channel = 3;
         const int z = static_cast<int>(
             std::find(image.channels.begin(), image.channels.end(), "Z") - image.channels.begin());
-        if (z < image.channelCount()) spec.z_channel = z;
+        if (z < nc) spec.z_channel = z;
         spec.attribute("compression", "zip");
-        const float scale = std::exp2(options.exposure);
-        std::vector<float> data = image.pixels;
-        if (scale != 1.0f) {
-            const int nc = image.channelCount();
-            for (size_t i = 0; i < data.size(); i += nc)
-                for (int c = 0; c < 3; ++c) data[i + c] *= scale;
-        }
-        ok = out->open(tmp.string(), spec) &&
-             out->write_image(OIIO::TypeDesc::FLOAT, data.data()) && out->close();
     } else {
-        const bool alpha = *format.value != ImageFormat::Jpeg;
-        OIIO::ImageSpec spec(image.width, image.height, alpha ? 4 : 3, OIIO::TypeDesc::UINT8);
+        spec = OIIO::ImageSpec(W, H, alpha ? 4 : 3, OIIO::TypeDesc::UINT8);
         if (alpha) {
             spec.alpha_channel = 3;
             // Our bytes hold straight alpha already: OpenImageIO must not un-premultiply them.
@@ -158,29 +149,45 @@ std::vector<lsys::Diagnostic> writeImage(const fs::path& path, const Image& imag
         }
         spec.attribute("oiio:ColorSpace", "sRGB");
         if (*format.value == ImageFormat::Jpeg) spec.attribute("CompressionQuality", 92);
-        std::vector<uint8_t> bytes = displayBytes(image, options.exposure);
-        if (!alpha) {
-            for (size_t i = 0, n = size_t(image.width) * image.height; i < n; ++i)
-                for (int c = 0; c < 3; ++c) bytes[i * 3 + c] = bytes[i * 4 + c];
-            bytes.resize(size_t(image.width) * image.height * 3);
-        }
-        ok = out->open(tmp.string(), spec) &&
-             out->write_image(OIIO::TypeDesc::UINT8, bytes.data()) && out->close();
     }
+    bool ok = (!viaProxy || out->set_ioproxy(&proxy)) &&
+              out->open(file.value->temporary().string(), spec);
+    const float scale = std::exp2(options.exposure);
+    std::vector<float> band;
+    std::vector<uint8_t> bytes;
+    for (int y0 = 0; ok && y0 < H; y0 += kRowsPerWrite) {
+        const int y1 = std::min(H, y0 + kRowsPerWrite);
+        const size_t first = size_t(y0) * W, count = size_t(y1 - y0) * W;
+        if (exr) {
+            band.assign(image.pixels.begin() + first * nc,
+                        image.pixels.begin() + (first + count) * nc);
+            if (scale != 1.0f)
+                for (size_t i = 0; i < band.size(); i += nc)
+                    for (int c = 0; c < 3; ++c) band[i + c] *= scale;
+            ok = out->write_scanlines(y0, y1, 0, OIIO::TypeDesc::FLOAT, band.data());
+        } else {
+            Image rows;
+            rows.width = W;
+            rows.height = y1 - y0;
+            rows.channels = image.channels;
+            rows.pixels.assign(image.pixels.begin() + first * nc,
+                               image.pixels.begin() + (first + count) * nc);
+            bytes = displayBytes(rows, options.exposure);
+            if (!alpha) {
+                for (size_t i = 0; i < count; ++i)
+                    for (int c = 0; c < 3; ++c) bytes[i * 3 + c] = bytes[i * 4 + c];
+                bytes.resize(count * 3);
+            }
+            ok = out->write_scanlines(y0, y1, 0, OIIO::TypeDesc::UINT8, bytes.data());
+        }
+    }
+    if (out) ok = out->close() && ok;
     if (!ok) {
-        std::string message = out->geterror();
-        std::error_code ec;
-        fs::remove(tmp, ec);
+        std::string message = out ? out->geterror() : OIIO::geterror();
         return {error(path, fmt::format("could not write the image: {}", message))};
     }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return {error(path, fmt::format("could not rename the finished image into place: {}",
-                                        ec.message()))};
-    }
-    return {};
+    turtle::OutputFile* files[] = {&*file.value};
+    return turtle::commitOutputFiles(files);
 }
 
 lsys::Result<Image> readImage(const fs::path& path) {

@@ -56,14 +56,21 @@ float srgbEncode(float linear);
 
 /// Writes `image` at `path`, the format chosen by the extension. PNG keeps alpha (straight,
 /// 8-bit sRGB); JPEG drops it; TIFF is 8-bit sRGB RGBA; EXR keeps every channel linear and
-/// premultiplied. Written to a temporary name in the same directory and renamed when complete,
-/// so a failure never leaves a partial file. Returns the errors; empty on success.
+/// premultiplied. Written through turtle/atomic_file.h (a temporary beside the target, synced
+/// and renamed), so a failure never leaves a partial file. Rows are converted a band at a time:
+/// no second copy of the image is made. Returns the errors; empty on success.
 std::vector<lsys::Diagnostic> writeImage(const std::filesystem::path& path, const Image& image,
                                          const WriteOptions& options = {});
 
-/// Checks that `path` could be written: a known extension, an existing writable directory.
+/// Checks that `path` could be written: a known extension, and the output policy of
+/// turtle::checkOutputTarget (an existing writable directory; a regular file or none).
 /// Returns the errors; empty when a write may proceed.
 std::vector<lsys::Diagnostic> checkWritable(const std::filesystem::path& path);
+
+/// Bytes an image of `width` x `height` with `extraChannels` after RGBA needs while it is
+/// rendered and written (the float pixels, and the band writeImage converts at a time); for
+/// checking a memory limit before the image is allocated.
+uint64_t imageBytes(int width, int height, int extraChannels);
 
 /// Reads an image file with every channel as float, values as stored (8-bit files as 0..1,
 /// not decoded from sRGB).

@@ -13,8 +13,9 @@ add_library(sylva_opensubdiv INTERFACE)
 target_include_directories(sylva_opensubdiv INTERFACE ${SYLVA_OSD_INCLUDE_DIR})
 target_link_libraries(sylva_opensubdiv INTERFACE ${SYLVA_OSD_CPU_LIBRARY})
 
-# Each source on its own line; CGAL's heavy headers are confined to triangulate.cpp (and
-# mesh_check.cpp), OpenSubdiv's to subdivide.cpp, tinygltf's to gltf.cpp.
+# Each source on its own line; CGAL's heavy headers are confined to triangulate.cpp,
+# OpenSubdiv's to subdivide.cpp, tinygltf's to export_gltf.cpp. atomic_file.cpp is the one
+# writer of output files (temporary, fsync, rename), used by the exports and by render/.
 set(SYLVA_TURTLE_SOURCES
     turtle.cpp
     skeleton.cpp
@@ -24,6 +25,7 @@ set(SYLVA_TURTLE_SOURCES
     subdivide.cpp
     export_gltf.cpp
     export_obj.cpp
+    atomic_file.cpp
 )
 add_library(sylva_turtle STATIC ${SYLVA_TURTLE_SOURCES})
 # The turtle's state is written a double at a time and copied whole at every `[`; GCC's SLP

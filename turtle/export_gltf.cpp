@@ -5,15 +5,15 @@
 
 #include <fmt/format.h>
 #include <tiny_gltf.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <map>
-#include <system_error>
+#include <sstream>
 
+#include "turtle/atomic_file.h"
 #include "turtle/skeleton.h"
 
 namespace sylva::turtle {
@@ -82,12 +82,36 @@ void setRestTransform(const Rigid& local, tinygltf::Node& node) {
     if (t.x != 0 || t.y != 0 || t.z != 0) node.translation = {t.x, t.y, t.z};
 }
 
-std::atomic<unsigned> gTempCounter{0};
-
-/// A unique temporary name in `dir` for `name`.
-fs::path tempName(const fs::path& dir, const std::string& name) {
-    return dir / fmt::format(".{}.tmp-{}-{}", name, ::getpid(), gTempCounter++);
+std::string lowerExtension(const fs::path& path) {
+    std::string ext = path.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
 }
+
+/// The JSON chunk of a GLB file (glTF 2.0 section 4.4.3), without its padding.
+std::string glbJsonChunk(const std::string& glb) {
+    if (glb.size() < 20) return {};
+    uint32_t length = 0;
+    for (int i = 3; i >= 0; --i) length = (length << 8) | static_cast<unsigned char>(glb[12 + i]);
+    std::string json = glb.substr(20, std::min<size_t>(length, glb.size() - 20));
+    while (!json.empty() && json.back() == ' ') json.pop_back();
+    return json;
+}
+
+}  // namespace
+
+std::string uriReference(const std::string& fileName) {
+    // RFC 3986 section 2.3: only the unreserved characters stand for themselves; every other
+    // byte (UTF-8 included) is percent-encoded, so '#', '?', '%', ' ' and ':' survive.
+    std::string out;
+    for (unsigned char c : fileName) {
+        if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') out += char(c);
+        else out += fmt::format("%{:02X}", unsigned(c));
+    }
+    return out;
+}
+
+namespace {
 
 }  // namespace
 
@@ -156,13 +180,20 @@ std::vector<lsys::Diagnostic> checkExportMesh(const Plant& plant, const SkinnedM
     return out;
 }
 
+std::vector<lsys::Diagnostic> checkGltfTarget(const fs::path& path, bool binary) {
+    std::vector<lsys::Diagnostic> errors = checkOutputTarget(path);
+    if (!binary && errors.empty())
+        errors = checkOutputTarget(fs::path(path).replace_extension(".bin"));
+    return errors;
+}
+
 std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant,
                                         const SkinnedMesh& mesh,
                                         const MeshExportOptions& options) {
     std::vector<lsys::Diagnostic> errors = checkExportMesh(plant, mesh);
     for (lsys::Diagnostic& d : errors) d.file = path.string();
     if (!errors.empty()) return errors;
-    const std::string ext = path.extension().string();
+    const std::string ext = lowerExtension(path);
     const bool binary = options.binary ? *options.binary : ext != ".gltf";
     if (!options.binary && ext != ".glb" && ext != ".gltf")
         return {error(path, "a glTF file name must end in .glb or .gltf")};
@@ -317,51 +348,63 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
     model.defaultScene = 0;
     while (buf.size() % 4 != 0) buf.push_back(0);
 
-    // Write under temporary names, then rename: the .bin before the .gltf that names it.
-    std::error_code ec;
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    if (!fs::is_directory(dir, ec))
-        return {error(path, fmt::format("the directory {} does not exist", dir.string()))};
-    const std::string name = path.filename().string();
+    // The JSON is serialised with the buffer left empty, and its length (and, for .gltf, its
+    // uri) put in afterwards: the buffer, the largest thing here, is then written straight
+    // from `buf`, never copied into a second buffer or a stream.
+    const uint64_t byteLength = buf.size();
+    std::vector<unsigned char> data = std::move(buf);
+    model.buffers[0].data.clear();
+    std::ostringstream glb;
     tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToStream(&model, glb, false, true))
+        return {error(path, "cannot serialise the glTF JSON")};
+    std::string json = glbJsonChunk(glb.str());
+    const std::string empty = "\"buffers\":[{\"byteLength\":0}]";
+    const size_t at = json.find(empty);
+    if (at == std::string::npos || json.find(empty, at + 1) != std::string::npos)
+        return {error(path, "cannot place the buffer in the glTF JSON")};
+    const fs::path binPath = fs::path(path).replace_extension(".bin");
+    json.replace(at, empty.size(),
+                 binary ? fmt::format("\"buffers\":[{{\"byteLength\":{}}}]", byteLength)
+                        : fmt::format("\"buffers\":[{{\"byteLength\":{},\"uri\":\"{}\"}}]",
+                                      byteLength, uriReference(binPath.filename().string())));
+
     if (binary) {
-        const fs::path tmp = tempName(dir, name);
-        bool ok = writer.WriteGltfSceneToFile(&model, tmp.string(), false, false, false, true);
-        if (!ok || !fs::is_regular_file(tmp, ec) || fs::file_size(tmp, ec) < buf.size()) {
-            fs::remove(tmp, ec);
-            return {error(path, "cannot write the file")};
-        }
-        fs::rename(tmp, path, ec);
-        if (ec) {
-            fs::remove(tmp, ec);
-            return {error(path, fmt::format("cannot rename the file into place: {}",
-                                            ec.message()))};
-        }
-        return {};
+        // GLB (glTF 2.0 section 4.4): header, JSON chunk padded with spaces, BIN chunk.
+        while (json.size() % 4 != 0) json += ' ';
+        const uint64_t total = 12 + 8 + json.size() + 8 + byteLength;
+        if (total > UINT32_MAX)
+            return {error(path, fmt::format("the file would be {} bytes; a .glb holds at most "
+                                            "4 GiB (write .gltf, or fewer triangles)",
+                                            total))};
+        lsys::Result<OutputFile> f = OutputFile::create(path);
+        if (!f.ok()) return f.diagnostics;
+        auto u32 = [&](uint32_t v) {
+            const unsigned char b[4] = {uint8_t(v), uint8_t(v >> 8), uint8_t(v >> 16),
+                                        uint8_t(v >> 24)};
+            f.value->write(b, 4);
+        };
+        f.value->write("glTF", 4);
+        u32(2);
+        u32(uint32_t(total));
+        u32(uint32_t(json.size()));
+        f.value->write("JSON", 4);
+        f.value->write(json);
+        u32(uint32_t(byteLength));
+        f.value->write("BIN\0", 4);
+        f.value->write(data.data(), data.size());
+        OutputFile* files[] = {&*f.value};
+        return commitOutputFiles(files);
     }
-    // .gltf: tinygltf writes the .bin next to the JSON under the buffer's uri, so both are
-    // written into a temporary directory inside the target directory and moved out.
-    const fs::path tmpDir = tempName(dir, name);
-    fs::create_directory(tmpDir, ec);
-    if (ec) return {error(path, fmt::format("cannot create {}: {}", tmpDir.string(), ec.message()))};
-    const std::string binName = path.stem().string() + ".bin";
-    model.buffers[0].uri = binName;
-    bool ok = writer.WriteGltfSceneToFile(&model, (tmpDir / name).string(), false, false, true,
-                                          false);
-    auto cleanup = [&] { fs::remove_all(tmpDir, ec); };
-    if (!ok || !fs::is_regular_file(tmpDir / name, ec) ||
-        fs::file_size(tmpDir / binName, ec) != buf.size()) {
-        cleanup();
-        return {error(path, "cannot write the file")};
-    }
-    fs::rename(tmpDir / binName, dir / binName, ec);
-    if (!ec) fs::rename(tmpDir / name, path, ec);
-    if (ec) {
-        cleanup();
-        return {error(path, fmt::format("cannot rename the file into place: {}", ec.message()))};
-    }
-    cleanup();
-    return {};
+    // .gltf and its .bin, committed together: the .bin first, and neither without the other.
+    lsys::Result<OutputFile> bin = OutputFile::create(binPath);
+    if (!bin.ok()) return bin.diagnostics;
+    lsys::Result<OutputFile> gltf = OutputFile::create(path);
+    if (!gltf.ok()) return gltf.diagnostics;
+    bin.value->write(data.data(), data.size());
+    gltf.value->write(json);
+    OutputFile* files[] = {&*bin.value, &*gltf.value};
+    return commitOutputFiles(files);
 }
 
 }  // namespace sylva::turtle

@@ -6,8 +6,8 @@
 /// relative to its parent, a skin with the inverse bind matrices, and PBR metallic-roughness
 /// materials: bark for tube triangles and leaf for organ triangles, one of each kind per color
 /// index used. The mesh node is a root of the scene (glTF skins ignore the mesh node's own
-/// transform). Files are written to temporary names in the target directory and renamed when
-/// complete, so a failure never leaves a partial file under the target name.
+/// transform). Files are written through turtle/atomic_file.h: a failure never leaves a partial
+/// file, and a .gltf and its .bin are committed together.
 
 #include <array>
 #include <cstdint>
@@ -51,6 +51,14 @@ void appendMesh(SkinnedMesh& dst, const SkinnedMesh& src);
 /// indices below the bone count, finite positions); empty when consistent. A plant without
 /// bones exports an unskinned mesh, so its joints are not checked.
 std::vector<lsys::Diagnostic> checkExportMesh(const Plant& plant, const SkinnedMesh& mesh);
+
+/// `fileName` as a URI reference (RFC 3986): every byte but the unreserved characters
+/// percent-encoded ("a#b?c%20d.bin" becomes "a%23b%3Fc%2520d.bin"). The .gltf names its .bin so.
+std::string uriReference(const std::string& fileName);
+
+/// Checks, before the work, that the glTF output could be written: `path`, and with `binary`
+/// false the .bin beside it (turtle::checkOutputTarget). Empty when a write may proceed.
+std::vector<lsys::Diagnostic> checkGltfTarget(const std::filesystem::path& path, bool binary);
 
 /// Writes `mesh` bound to `plant`'s skeleton as glTF 2.0 at `path` (.glb: binary; .gltf:
 /// JSON with a .bin of the same stem beside it). Returns the errors; empty on success.

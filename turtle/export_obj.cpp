@@ -3,13 +3,12 @@
 #include "turtle/export_obj.h"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cstdio>
 #include <map>
 #include <string>
-#include <system_error>
+
+#include "turtle/atomic_file.h"
 
 namespace sylva::turtle {
 
@@ -17,36 +16,28 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::atomic<unsigned> gObjTempCounter{0};
-
-/// Writes `text` to a temporary file in `path`'s directory and renames it to `path`.
-std::vector<lsys::Diagnostic> writeFileAtomically(const fs::path& path, const std::string& text) {
-    auto error = [&](std::string m) {
-        return std::vector<lsys::Diagnostic>{lsys::Diagnostic{path.string(), 0, 0, std::move(m), ""}};
-    };
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec))
-        return error(fmt::format("the directory {} does not exist", dir.string()));
-    const fs::path tmp = dir / fmt::format(".{}.tmp-{}-{}", path.filename().string(), ::getpid(),
-                                           gObjTempCounter++);
-    std::FILE* f = std::fopen(tmp.string().c_str(), "wb");
-    if (!f) return error("cannot create the file");
-    const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    const bool closed = std::fclose(f) == 0;
-    if (!wrote || !closed) {
-        fs::remove(tmp, ec);
-        return error("cannot write the file");
-    }
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return error(fmt::format("cannot rename the file into place: {}", ec.message()));
-    }
-    return {};
+lsys::Diagnostic error(const fs::path& path, std::string message) {
+    return lsys::Diagnostic{path.string(), 0, 0, std::move(message), ""};
 }
 
+// Text is formatted into this much and written out, so the file is never held whole.
+constexpr size_t kChunk = size_t(1) << 20;
+
 }  // namespace
+
+std::vector<lsys::Diagnostic> checkObjTarget(const fs::path& path) {
+    fs::path mtlPath = path;
+    mtlPath.replace_extension(".mtl");
+    // `mtllib` takes a list of names separated by white space (the OBJ specification, and
+    // readers such as tinyobjloader split there), and no quoting is defined: refused.
+    if (mtlPath.filename().string().find_first_of(" \t\r\n") != std::string::npos)
+        return {error(path, "an OBJ file names its .mtl on its 'mtllib' line, where readers "
+                            "split names at white space; the output name must not contain "
+                            "spaces or tabs")};
+    std::vector<lsys::Diagnostic> errors = checkOutputTarget(path);
+    if (errors.empty()) errors = checkOutputTarget(mtlPath);
+    return errors;
+}
 
 std::vector<lsys::Diagnostic> writeObj(const fs::path& path, const Plant& plant,
                                        const SkinnedMesh& mesh,
@@ -62,6 +53,7 @@ std::vector<lsys::Diagnostic> writeObj(const fs::path& path, const Plant& plant,
 
     fs::path mtlPath = path;
     mtlPath.replace_extension(".mtl");
+    if (std::vector<lsys::Diagnostic> e = checkObjTarget(path); !e.empty()) return e;
     std::string mtl = "# sylva 0.1.0\n";
     for (const auto& [key, tris] : groups) {
         ExportMaterial m = exportMaterial(key.second, key.first);
@@ -72,25 +64,47 @@ std::vector<lsys::Diagnostic> writeObj(const fs::path& path, const Plant& plant,
                        (1 - m.roughness) * 100, m.baseColor[3], m.roughness, m.metallic);
     }
 
+    // The .mtl and the .obj are committed together, the .mtl first.
+    lsys::Result<OutputFile> mtlFile = OutputFile::create(mtlPath);
+    if (!mtlFile.ok()) return mtlFile.diagnostics;
+    lsys::Result<OutputFile> objFile = OutputFile::create(path);
+    if (!objFile.ok()) return objFile.diagnostics;
+    mtlFile.value->write(mtl);
+
     std::string obj;
-    obj.reserve(mesh.vertexCount() * 100 + mesh.indices.size() * 12);
+    obj.reserve(kChunk + 256);
     auto out = std::back_inserter(obj);
+    auto flush = [&](bool always) {
+        if (!always && obj.size() < kChunk) return;
+        objFile.value->write(obj);
+        obj.clear();
+    };
     fmt::format_to(out, "# sylva 0.1.0: {} vertices, {} triangles\nmtllib {}\no plant\n",
                    mesh.vertexCount(), mesh.triangleCount(), mtlPath.filename().string());
-    for (const Vec3& p : mesh.positions) fmt::format_to(out, "v {} {} {}\n", p.x, p.y, p.z);
-    for (const Vec3& n : mesh.normals) fmt::format_to(out, "vn {} {} {}\n", n.x, n.y, n.z);
-    for (const auto& uv : mesh.uvs) fmt::format_to(out, "vt {} {}\n", uv[0], uv[1]);
+    for (const Vec3& p : mesh.positions) {
+        fmt::format_to(out, "v {} {} {}\n", p.x, p.y, p.z);
+        flush(false);
+    }
+    for (const Vec3& n : mesh.normals) {
+        fmt::format_to(out, "vn {} {} {}\n", n.x, n.y, n.z);
+        flush(false);
+    }
+    for (const auto& uv : mesh.uvs) {
+        fmt::format_to(out, "vt {} {}\n", uv[0], uv[1]);
+        flush(false);
+    }
     for (const auto& [key, tris] : groups) {
         fmt::format_to(out, "usemtl {}\n", exportMaterial(key.second, key.first).name);
         for (uint32_t t : tris) {
             const uint32_t a = mesh.indices[3 * t] + 1, b = mesh.indices[3 * t + 1] + 1,
                            c = mesh.indices[3 * t + 2] + 1;
             fmt::format_to(out, "f {0}/{0}/{0} {1}/{1}/{1} {2}/{2}/{2}\n", a, b, c);
+            flush(false);
         }
     }
-    errors = writeFileAtomically(mtlPath, mtl);
-    if (!errors.empty()) return errors;
-    return writeFileAtomically(path, obj);
+    flush(true);
+    OutputFile* files[] = {&*mtlFile.value, &*objFile.value};
+    return commitOutputFiles(files);
 }
 
 }  // namespace sylva::turtle

@@ -3,8 +3,8 @@
 /// material) with an .mtl of the same stem beside it, one material per (kind, color index)
 /// used: the same bark and leaf materials as the glTF export (Kd from the base color, and the
 /// PBR extension's Pr/Pm). The skin (bones, weights) has no place in OBJ and is not written.
-/// Both files are written to temporary names in the target directory and renamed when
-/// complete, the .mtl first.
+/// Both files are written through turtle/atomic_file.h and committed together, the .mtl
+/// first. An output name with white space is refused: `mtllib` lists names separated by it.
 
 #include <filesystem>
 #include <vector>
@@ -14,6 +14,10 @@
 #include "turtle/plant.h"
 
 namespace sylva::turtle {
+
+/// Checks, before the work, that `path` and the .mtl beside it could be written (the name
+/// without white space, and turtle::checkOutputTarget for both). Empty when they may be.
+std::vector<lsys::Diagnostic> checkObjTarget(const std::filesystem::path& path);
 
 /// Writes `mesh` as OBJ at `path` and its materials at `path` with the extension .mtl.
 /// `plant` is used for the consistency checks. Returns the errors; empty on success.

@@ -1,7 +1,10 @@
 // glTF and OBJ export of hand-built plants: round trip through tinygltf, files written
-// whole or not at all, and the Khronos validator with zero errors and zero warnings.
+// whole or not at all, and the Khronos validator with zero errors and zero warnings. The
+// output-file policy of turtle/atomic_file.h: modes kept, links followed, special files and
+// read-only files refused, several files committed all or none. Exact checks throughout.
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <tiny_gltf.h>
 #include <unistd.h>
 
@@ -11,6 +14,7 @@
 #include <sstream>
 
 #include "tests/turtle/cage_fixtures.h"
+#include "turtle/atomic_file.h"
 #include "turtle/export_gltf.h"
 #include "turtle/export_obj.h"
 #include "turtle/subdivide.h"
@@ -268,6 +272,136 @@ TEST(GltfValidator, SampleFilesHaveNoErrorsAndNoWarnings) {
     // node and npm, and a test that did not check anything must not count as passing.
     ASSERT_NE(WEXITSTATUS(status), 77) << "the glTF validator could not be installed: " << cmd;
     EXPECT_EQ(WEXITSTATUS(status), 0) << cmd;
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream all;
+    all << in.rdbuf();
+    return all.str();
+}
+
+bool mentions(const std::vector<lsys::Diagnostic>& e, const std::string& part) {
+    for (const lsys::Diagnostic& d : e)
+        if (d.message.find(part) != std::string::npos) return true;
+    return false;
+}
+
+TEST(UriReference, OnlyUnreservedCharactersStandForThemselves) {
+    // RFC 3986 2.3 by hand: '#' is 0x23, '?' 0x3F, '%' 0x25, ' ' 0x20, ':' 0x3A; UTF-8 'a with
+    // diaeresis' is C3 A4.
+    EXPECT_EQ(uriReference("a#b?c%20d.bin"), "a%23b%3Fc%2520d.bin");
+    EXPECT_EQ(uriReference("my plant.bin"), "my%20plant.bin");
+    EXPECT_EQ(uriReference("c:x.bin"), "c%3Ax.bin");
+    EXPECT_EQ(uriReference("\xC3\xA4.bin"), "%C3%A4.bin");
+    EXPECT_EQ(uriReference("A-z_0.9~.bin"), "A-z_0.9~.bin");
+}
+
+TEST(GltfExport, AFileNameWithUriCharactersIsPercentEncodedAndValidates) {
+    TempDir dir("uri");
+    Sample s;
+    const fs::path gltf = dir.path / "a#b?c%20d.gltf";
+    ASSERT_TRUE(writeGltf(gltf, s.plant, s.mesh, s.options()).empty());
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"a#b?c%20d.bin", "a#b?c%20d.gltf"}));
+    EXPECT_NE(slurp(gltf).find("\"uri\":\"a%23b%3Fc%2520d.bin\""), std::string::npos)
+        << slurp(gltf);
+    const std::string script = std::string(SYLVA_EXAMPLES_DIR) + "/../scripts/gltf-validate.sh";
+    const std::string cmd = "bash '" + script + "' '" + gltf.string() + "'";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << cmd;
+    ASSERT_NE(WEXITSTATUS(status), 77) << "the glTF validator could not be installed: " << cmd;
+    EXPECT_EQ(WEXITSTATUS(status), 0) << cmd;
+}
+
+TEST(ObjExport, ANameWithSpacesIsRefusedBeforeWriting) {
+    TempDir dir("objspace");
+    Sample s;
+    const std::vector<lsys::Diagnostic> e = writeObj(dir.path / "my plant.obj", s.plant, s.mesh);
+    EXPECT_TRUE(mentions(e, "mtllib")) << (e.empty() ? "" : e[0].message);
+    EXPECT_TRUE(dir.files().empty());
+}
+
+TEST(OutputFiles, AReplacedFileKeepsItsModeAndAFailedOneLeavesNothing) {
+    TempDir dir("mode");
+    const fs::path f = dir.path / "a.txt";
+    std::ofstream(f) << "old";
+    ASSERT_EQ(::chmod(f.c_str(), 0640), 0);
+    ASSERT_TRUE(writeFileAtomically(f, "new").empty());
+    EXPECT_EQ(slurp(f), "new");
+    struct stat st {};
+    ASSERT_EQ(::stat(f.c_str(), &st), 0);
+    EXPECT_EQ(st.st_mode & 07777, 0640u);
+    {
+        // Created and dropped without a commit: the temporary goes with it.
+        lsys::Result<OutputFile> pending = OutputFile::create(dir.path / "b.txt");
+        ASSERT_TRUE(pending.ok());
+        pending.value->write("partial");
+        EXPECT_EQ(dir.files().size(), 2u);
+    }
+    EXPECT_EQ(dir.files(), std::vector<std::string>{"a.txt"});
+}
+
+TEST(OutputFiles, ASymbolicLinkIsFollowedAndStays) {
+    TempDir dir("link");
+    fs::create_directory(dir.path / "real");
+    std::ofstream(dir.path / "real" / "plant.txt") << "old";
+    fs::create_symlink("real/plant.txt", dir.path / "link.txt");
+    ASSERT_TRUE(writeFileAtomically(dir.path / "link.txt", "new").empty());
+    EXPECT_TRUE(fs::is_symlink(dir.path / "link.txt"));
+    EXPECT_EQ(slurp(dir.path / "real" / "plant.txt"), "new");
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"link.txt", "real"}));
+}
+
+TEST(OutputFiles, DirectoriesSpecialFilesAndReadOnlyFilesAreRefused) {
+    TempDir dir("refuse");
+    fs::create_directory(dir.path / "dir.glb");
+    EXPECT_TRUE(mentions(writeFileAtomically(dir.path / "dir.glb", "x"), "is a directory"));
+    ASSERT_EQ(::mkfifo((dir.path / "fifo.glb").c_str(), 0644), 0);
+    EXPECT_TRUE(
+        mentions(writeFileAtomically(dir.path / "fifo.glb", "x"), "not a regular file"));
+    EXPECT_TRUE(fs::is_fifo(dir.path / "fifo.glb"));
+    // /dev/full is a character device (mknod c 1 7): never replaced, never written.
+    EXPECT_TRUE(mentions(checkOutputTarget("/dev/full"), "not a regular file"));
+    std::ofstream(dir.path / "ro.txt") << "keep";
+    ASSERT_EQ(::chmod((dir.path / "ro.txt").c_str(), 0444), 0);
+    EXPECT_TRUE(mentions(writeFileAtomically(dir.path / "ro.txt", "x"), "read-only (mode 0444)"));
+    EXPECT_EQ(slurp(dir.path / "ro.txt"), "keep");
+    EXPECT_TRUE(mentions(writeFileAtomically(dir.path / "no" / "a.txt", "x"), "does not exist"));
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"dir.glb", "fifo.glb", "ro.txt"}));
+}
+
+TEST(OutputFiles, TwoFilesAreCommittedAllOrNone) {
+    TempDir dir("pair");
+    std::ofstream(dir.path / "a.bin") << "old bin";
+    std::ofstream(dir.path / "a.gltf") << "old gltf";
+    lsys::Result<OutputFile> bin = OutputFile::create(dir.path / "a.bin");
+    lsys::Result<OutputFile> gltf = OutputFile::create(dir.path / "a.gltf");
+    ASSERT_TRUE(bin.ok() && gltf.ok());
+    bin.value->write("new bin");
+    gltf.value->write("new gltf");
+    // The second target becomes a directory after the checks: its rename fails (EISDIR), so
+    // the first, already renamed, must get its old contents back.
+    fs::remove(dir.path / "a.gltf");
+    fs::create_directory(dir.path / "a.gltf");
+    std::ofstream(dir.path / "a.gltf" / "inside") << "x";
+    OutputFile* files[] = {&*bin.value, &*gltf.value};
+    const std::vector<lsys::Diagnostic> e = commitOutputFiles(files);
+    EXPECT_TRUE(mentions(e, "cannot rename")) << (e.empty() ? "" : e[0].message);
+    EXPECT_EQ(slurp(dir.path / "a.bin"), "old bin");
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"a.bin", "a.gltf"}));
+
+    // With nothing in the way both are replaced.
+    fs::remove_all(dir.path / "a.gltf");
+    lsys::Result<OutputFile> bin2 = OutputFile::create(dir.path / "a.bin");
+    lsys::Result<OutputFile> gltf2 = OutputFile::create(dir.path / "a.gltf");
+    ASSERT_TRUE(bin2.ok() && gltf2.ok());
+    bin2.value->write("new bin");
+    gltf2.value->write("new gltf");
+    OutputFile* files2[] = {&*bin2.value, &*gltf2.value};
+    EXPECT_TRUE(commitOutputFiles(files2).empty());
+    EXPECT_EQ(slurp(dir.path / "a.bin"), "new bin");
+    EXPECT_EQ(slurp(dir.path / "a.gltf"), "new gltf");
+    EXPECT_EQ(dir.files(), (std::vector<std::string>{"a.bin", "a.gltf"}));
 }
 
 }  // namespace
