@@ -246,11 +246,14 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
     return true;
 }
 
-// The loop every solver shares: `step` does one iteration (leaving forward kinematics
-// current) and returns true when the solve is over regardless of the error (FABRIK's
-// unreachable target); the aim is applied after each step.
-template <class Step>
-IkResult iterate(Chain& c, const IkOptions& options, IkResult result, Step&& step) {
+// The loop every solver shares: `step` does one iteration (leaving position[] current) and
+// returns true when the solve is over regardless of the error (FABRIK's unreachable target);
+// the aim is applied after each step. `finish` is called before the loop ends and returns true
+// when it changed the chain (FABRIK's point iterations turned into rotations), which is then
+// measured again: a solve is reached only as measured on its rotations.
+template <class Step, class Finish>
+IkResult iterate(Chain& c, const IkOptions& options, IkResult result, Step&& step,
+                 Finish&& finish) {
     c.forward(0);
     c.aimLast();
     auto done = [&](float error, float aimError) {
@@ -274,19 +277,31 @@ IkResult iterate(Chain& c, const IkOptions& options, IkResult result, Step&& ste
         result.error = c.tipError();
         result.aimError = c.aimError();
         if (done(result.error, result.aimError)) {
-            result.status = IkStatus::Reached;
-            return result;
+            if (finish()) {
+                result.error = c.tipError();
+                result.aimError = c.aimError();
+            }
+            if (done(result.error, result.aimError)) {
+                result.status = IkStatus::Reached;
+                return result;
+            }
         }
         const float total = result.error + aimArm * result.aimError;
         stalled = previous - total < options.stallRatio * previous ? stalled + 1 : 0;
         previous = std::min(previous, total);
         if (final || stalled >= options.stallIterations) {
+            if (finish()) result.error = c.tipError();
             result.status = IkStatus::Stalled;
             return result;
         }
     }
+    if (finish()) result.error = c.tipError();
     result.status = IkStatus::IterationCap;
     return result;
+}
+
+IkResult iterate(Chain& c, const IkOptions& options, IkResult result, auto&& step) {
+    return iterate(c, options, result, step, [] { return false; });
 }
 
 // Turns every active joint k by the world rotation vector scratch[k], all at once (each about
@@ -417,6 +432,87 @@ void straighten(Chain& c) {
 // stall short of targets, the two passes undoing each other.
 // An unreachable target (farther than the chain's length) points every bone at it in one pass,
 // as in the paper.
+// `u` turned toward `v` (unit vectors) until it is at angle s from v: cos s v + sin s (the part
+// of u normal to v, normalised). For a cone of half-angle s about v; `cone` holds cos and sin
+// of s / 2.
+glm::vec3 ontoCone(glm::vec3 u, glm::vec3 v, glm::vec4 cone) {
+    const glm::vec3 normal = u - glm::dot(u, v) * v;
+    const float nl = glm::length(normal);
+    if (!(nl > 1e-9f)) return u;
+    const float cosS = cone.x * cone.x - cone.y * cone.y, sinS = 2 * cone.x * cone.y;
+    return cosS * v + (sinS / nl) * normal;
+}
+
+// FABRIK on points alone, as the paper states it, which is what makes it cheap: each bone a
+// direction, no rotation. Joint limits enter as cones about the previous bone's direction (the
+// rest bends between bones and the twist ignored: finishFabrikPoints clamps exactly), and the
+// first joint's cone is about its fixed rest direction. position[] holds the points.
+void stepFabrikPoints(Chain& c, glm::vec3 firstAxis) {
+    IkWorkspace& w = c.w;
+    glm::vec3* placed = w.scratch.data();
+    placed[c.active] = c.target;
+    // Reciprocal square roots and products rather than divisions: the passes are a chain of
+    // dependent steps, and a division's latency is what they wait on.
+    glm::vec3 after(0);  // the direction the backward pass gave bone k + 1
+    bool hasAfter = false;
+    for (size_t k = c.active; k-- > 0;) {
+        const glm::vec3 back = w.position[k] - placed[k + 1];
+        const float len2 = glm::dot(back, back);
+        if (!(len2 > 1e-24f) || !(w.length[k] > 0)) {
+            placed[k] = w.position[k];
+            hasAfter = false;
+            continue;
+        }
+        glm::vec3 direction = (-1 / std::sqrt(len2)) * back;
+        const float m = w.mobility[k];
+        if (m < 1) {
+            const glm::vec3 was = (1 / w.length[k]) * (w.position[k + 1] - w.position[k]);
+            const glm::vec3 blend = was + m * (direction - was);
+            const float bl2 = glm::dot(blend, blend);
+            if (bl2 > 1e-12f) direction = (1 / std::sqrt(bl2)) * blend;
+        }
+        if (hasAfter) {
+            const glm::vec4 cone = w.limits[k + 1];
+            if (cone.x > 0 && glm::dot(direction, after) < cone.x * cone.x - cone.y * cone.y)
+                direction = ontoCone(direction, after, cone);
+        }
+        placed[k] = placed[k + 1] - w.length[k] * direction;
+        after = direction;
+        hasAfter = true;
+    }
+    glm::vec3 previous = firstAxis;
+    for (size_t k = 0; k < c.active; ++k) {
+        if (!(w.length[k] > 0)) {
+            w.position[k + 1] = w.position[k];
+            continue;
+        }
+        const glm::vec3 toward = placed[k + 1] - w.position[k];
+        const float len2 = glm::dot(toward, toward);
+        glm::vec3 direction = len2 > 1e-24f ? (1 / std::sqrt(len2)) * toward : previous;
+        const glm::vec4 cone = w.limits[k];
+        if (cone.x > 0 && glm::dot(direction, previous) < cone.x * cone.x - cone.y * cone.y)
+            direction = ontoCone(direction, previous, cone);
+        w.position[k + 1] = w.position[k] + w.length[k] * direction;
+        previous = direction;
+    }
+}
+
+// The points of stepFabrikPoints as rotations: each bone, from the base up, turned toward the
+// next point by the smallest turn within its limits; then forward kinematics.
+void finishFabrikPoints(Chain& c) {
+    IkWorkspace& w = c.w;
+    // pointJoint moves position[k + 1] as it goes: the points are kept in scratch.
+    std::copy(w.position.begin() + 1, w.position.begin() + long(c.active) + 1,
+              w.scratch.begin() + 1);
+    for (size_t k = 0; k < c.active; ++k) {
+        const glm::vec3 toward = w.scratch[k + 1] - w.position[k];
+        const float len = glm::length(toward);
+        // Points of a bone of length 0 coincide; pointJoint leaves such a bone as it is.
+        pointJoint(c, k, len > 1e-12f ? toward / len : glm::vec3(0, 1, 0));
+    }
+    c.forward(c.active);
+}
+
 bool stepFabrik(Chain& c, bool reachable) {
     IkWorkspace& w = c.w;
     if (!reachable) {
@@ -599,7 +695,24 @@ IkResult solveIk(IkMethod method, const Rig& rig, std::span<const uint32_t> chai
         }
         case IkMethod::Fabrik: {
             const bool reachable = result.reachable;
-            result = iterate(c, options, result, [&] { return stepFabrik(c, reachable); });
+            // Point iterations first (not with an aim, whose bone needs its frame every
+            // iteration); turned into rotations when they reach, stop or run out, and if the
+            // exact limits then leave the tip short, rotation iterations go on from there.
+            bool points = reachable && !c.aimed;
+            const glm::vec3 firstAxis = glm::normalize(c.jointFrame(0) * kBoneAxis);
+            result = iterate(
+                c, options, result,
+                [&] {
+                    if (!points) return stepFabrik(c, reachable);
+                    stepFabrikPoints(c, firstAxis);
+                    return false;
+                },
+                [&] {
+                    if (!points) return false;
+                    finishFabrikPoints(c);
+                    points = false;
+                    return true;
+                });
             break;
         }
     }

@@ -8,6 +8,7 @@
 ///     prototype's figures (FABRIK ~5 iterations 1.6 us, DLS ~18 iterations 11 us, CCD stalling
 ///     near full reach on 7% of targets). tapered = 1: the radius halves from base to tip, so
 ///     stiffness falls 16x and mobility is used; 0: one radius, every bone equally mobile.
+///   - BM_IkNoLimits/<method>/<bones>/<tolerance exponent>: FABRIK and DLS without limits.
 ///   - BM_IkFarTargets/<method>: the 20-bone chain, targets beyond 90% of full reach (where CCD
 ///     and the Jacobian transpose are slow).
 /// The chain: bones of length 3 / n (reach 3), a rest bend of 0.05 rad a joint, limits: swing
@@ -31,7 +32,7 @@ using animate::IkMethod;
 
 constexpr float kPi = 3.14159265358979f;
 
-animate::Rig benchChain(int bones, bool tapered) {
+animate::Rig benchChain(int bones, bool tapered, bool limited = true) {
     turtle::Skeleton s;
     const float length = 3.0f / float(bones);
     glm::quat q(1, 0, 0, 0);
@@ -51,7 +52,8 @@ animate::Rig benchChain(int bones, bool tapered) {
         p += q * glm::vec3(0, length, 0);
     }
     animate::Rig rig = animate::buildRig(s);
-    for (auto& l : rig.limits) l = animate::JointLimits{kPi / 4, kPi / 9};
+    if (limited)
+        for (auto& l : rig.limits) l = animate::JointLimits{kPi / 4, kPi / 9};
     return rig;
 }
 
@@ -68,9 +70,10 @@ std::vector<glm::vec3> benchTargets(const animate::Rig& rig, std::span<const uin
         for (uint32_t b : chain) {
             const float azimuth = 2 * kPi * u(rng);
             const glm::vec3 axis(std::cos(azimuth), 0, std::sin(azimuth));
-            pose.rotation[b] = glm::angleAxis(fraction * rig.limits[b].swing * u(rng), axis) *
-                               glm::angleAxis(fraction * rig.limits[b].twist * (2 * u(rng) - 1),
-                                              glm::vec3(0, 1, 0));
+            // Always the 45 / 20 degree limits, also for a chain built without them.
+            pose.rotation[b] =
+                glm::angleAxis(fraction * (kPi / 4) * u(rng), axis) *
+                glm::angleAxis(fraction * (kPi / 9) * (2 * u(rng) - 1), glm::vec3(0, 1, 0));
         }
         const glm::vec3 tip = animate::chainTip(rig, pose, chain);
         if (glm::length(tip) >= minReach) targets.push_back(tip);
@@ -79,8 +82,8 @@ std::vector<glm::vec3> benchTargets(const animate::Rig& rig, std::span<const uin
 }
 
 void runSolves(benchmark::State& state, IkMethod method, int bones, float tolerance, bool tapered,
-               float minReachFraction) {
-    const animate::Rig rig = benchChain(bones, tapered);
+               float minReachFraction, bool limited = true) {
+    const animate::Rig rig = benchChain(bones, tapered, limited);
     std::vector<uint32_t> chain(static_cast<size_t>(bones), 0u);
     for (int k = 0; k < bones; ++k) chain[size_t(k)] = uint32_t(k);
     const std::vector<glm::vec3> targets = benchTargets(rig, chain, minReachFraction * 3.0f);
@@ -120,6 +123,14 @@ void BM_IkFarTargets(benchmark::State& state) {
     state.SetLabel(animate::ikMethodName(IkMethod(state.range(0))));
 }
 
+// The same chains without joint limits (targets still from poses inside the 45/20 degree
+// limits): what the limits cost.
+void BM_IkNoLimits(benchmark::State& state) {
+    runSolves(state, IkMethod(state.range(0)), int(state.range(1)),
+              std::pow(10.0f, -float(state.range(2))), false, 0.0f, false);
+    state.SetLabel(animate::ikMethodName(IkMethod(state.range(0))));
+}
+
 void ikArgs(benchmark::internal::Benchmark* b) {
     for (int method = 0; method < 5; ++method) {
         b->Args({method, 20, 3, 0});
@@ -131,4 +142,10 @@ void ikArgs(benchmark::internal::Benchmark* b) {
 }  // namespace
 
 BENCHMARK(BM_Ik)->Apply(ikArgs)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IkNoLimits)
+    ->Args({4, 20, 3})
+    ->Args({4, 10, 2})
+    ->Args({3, 20, 3})
+    ->Args({3, 10, 2})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IkFarTargets)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
