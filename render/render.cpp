@@ -390,6 +390,39 @@ std::vector<lsys::Diagnostic> checkSettings(const RenderSettings& s) {
     return e;
 }
 
+std::vector<lsys::Diagnostic> checkTraceable(const Scene& scene, const Camera& camera) {
+    std::vector<lsys::Diagnostic> e;
+    auto within = [](const Vec3& p) {
+        return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+               std::abs(p.x) <= kMaxTraceCoordinate && std::abs(p.y) <= kMaxTraceCoordinate &&
+               std::abs(p.z) <= kMaxTraceCoordinate;
+    };
+    auto bad = [&](const char* what, const Vec3& p) {
+        e.push_back(lsys::Diagnostic{
+            "", 0, 0,
+            fmt::format("{} is at ({:g}, {:g}, {:g}), beyond what the renderer can trace (each "
+                        "coordinate finite and within +-{:g})",
+                        what, p.x, p.y, p.z, kMaxTraceCoordinate),
+            ""});
+    };
+    if (!within(camera.position)) bad("the camera", camera.position);
+    if (!within(camera.target)) bad("the camera's target", camera.target);
+    if (!within(camera.up)) bad("the camera's up vector", camera.up);
+    if (!std::isfinite(camera.height) || std::abs(camera.height) > kMaxTraceCoordinate ||
+        !std::isfinite(camera.fovY))
+        e.push_back(lsys::Diagnostic{"", 0, 0,
+                                     fmt::format("the camera's field of view ({:g}) or height "
+                                                 "({:g}) is not finite or too large",
+                                                 camera.fovY, camera.height),
+                                     ""});
+    const Bounds b = scene.bounds();
+    if (!b.empty()) {
+        if (!within(b.min)) bad("a corner of the scene", b.min);
+        else if (!within(b.max)) bad("a corner of the scene", b.max);
+    }
+    return e;
+}
+
 lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Environment& env,
                            const Palette& palette, const RenderSettings& settings,
                            const Progress& progress, RenderStats* stats) {
@@ -402,6 +435,8 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
             lsys::Diagnostic{"", 0, 0, "the scene must be committed before rendering", ""});
         return result;
     }
+    result.diagnostics = checkTraceable(scene, camera);
+    if (!result.diagnostics.empty()) return result;
     const auto start = std::chrono::steady_clock::now();
     const int W = settings.width, H = settings.height, spp = settings.spp;
 

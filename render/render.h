@@ -28,6 +28,11 @@ struct RenderSettings {
 /// The largest width or height accepted.
 constexpr int kMaxImageSide = 16384;
 
+/// The largest coordinate, in magnitude, of the camera and of the scene's bounds that the
+/// renderer traces: Embree traces in float and asserts that a ray's origin stays within about
+/// 1.8e18, and a camera or scene far beyond this keeps no precision anyway.
+constexpr float kMaxTraceCoordinate = 1e15f;
+
 /// Counts and time of one render.
 struct RenderStats {
     double seconds = 0;          ///< wall time of tracing and shading
@@ -47,6 +52,10 @@ using Progress = std::function<bool(double fraction)>;
 
 /// Checks the settings (size 1..kMaxImageSide, spp >= 1, bounces 0..1, threads >= 0).
 std::vector<lsys::Diagnostic> checkSettings(const RenderSettings& settings);
+
+/// Checks that the camera (position, target, up, orthographic height) and the bounds of the
+/// committed scene are finite and within kMaxTraceCoordinate; render() refuses them otherwise.
+std::vector<lsys::Diagnostic> checkTraceable(const Scene& scene, const Camera& camera);
 
 /// Renders `scene` (committed) as seen by `camera`. The random sequence is keyed by pixel,
 /// sample, frame and seed, so the image is the same at any thread count. Returns the image,

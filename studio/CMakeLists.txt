@@ -18,6 +18,7 @@ add_library(sylva_studio STATIC
     plant_build.cpp
     scene_file.cpp
     memory.cpp
+    interrupt.cpp
     grammar_input.cpp
 )
 target_include_directories(sylva_studio PUBLIC ${SYLVA_ROOT_INCLUDE}

@@ -3,12 +3,41 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <string>
+
 namespace sylva::studio {
 
 /// Exit statuses shared by all commands.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRuntime = 1;  ///< a limit or an evaluation error while running
 inline constexpr int kExitInput = 2;    ///< bad input: grammar errors, bad options, missing files
+
+/// The default memory limit of `sylva mesh` and `sylva render`: this share of memoryBudget().
+inline constexpr unsigned kDefaultMemoryPercent = 80;
+
+/// Rejects NaN and infinities (CLI11's range checks let NaN through).
+inline const CLI::Validator kFinite(
+    [](std::string& text) -> std::string {
+        try {
+            size_t used = 0;
+            const double v = std::stod(text, &used);
+            if (std::isfinite(v)) return {};
+        } catch (...) {
+            return {};  // not a number: the option's own conversion reports it
+        }
+        return "the value must be a finite number, not " + text;
+    },
+    "FINITE");
+
+/// `path`'s extension in lower case (".GLB" -> ".glb"): outputs are recognised either way.
+inline std::string lowerExtension(const std::filesystem::path& path) {
+    std::string ext = path.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
 
 /// Registers `sylva expand` on `app`; `run` is set to the function that executes it.
 void addExpandCommand(CLI::App& app, std::function<int()>& run);

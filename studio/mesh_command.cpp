@@ -12,6 +12,7 @@
 
 #include "studio/commands.h"
 #include "studio/grammar_input.h"
+#include "studio/interrupt.h"
 #include "studio/memory.h"
 #include "studio/plant_build.h"
 #include "turtle/export_gltf.h"
@@ -31,14 +32,24 @@ struct MeshOptions {
     int sides = 8;
     bool stats = false;
     uint64_t maxTriangles = 20'000'000;
+    std::optional<uint64_t> maxMemoryMiB;
     std::optional<double> widthScale;
 };
 
 int runMesh(const MeshOptions& o) {
+    catchInterrupts(o.output);
     const std::filesystem::path out(o.output);
-    const std::string ext = out.extension().string();
+    const std::string ext = lowerExtension(out);
     if (ext != ".glb" && ext != ".gltf" && ext != ".obj") {
         printError(o.output, "the output must end in .glb, .gltf or .obj");
+        return kExitInput;
+    }
+    // The output (and its .bin or .mtl) is checked before any work.
+    if (std::vector<lsys::Diagnostic> e = ext == ".obj"
+                                              ? turtle::checkObjTarget(out)
+                                              : turtle::checkGltfTarget(out, ext == ".glb");
+        !e.empty()) {
+        printDiagnostics(e);
         return kExitInput;
     }
     PlantRequest request;
@@ -50,6 +61,7 @@ int runMesh(const MeshOptions& o) {
     request.widthScale = o.widthScale;
     request.maxTriangles = o.maxTriangles;
     request.errorPath = o.output;
+    request.memory = memoryLimit(o.maxMemoryMiB, kDefaultMemoryPercent);
     // glTF addresses joints with 16 bits: say so before the expensive stages, not after.
     if (ext == ".glb" || ext == ".gltf") {
         request.checkPlant = [&o](const turtle::Plant& plant) {
@@ -69,6 +81,7 @@ int runMesh(const MeshOptions& o) {
     auto t = std::chrono::steady_clock::now();
     turtle::MeshExportOptions exportOptions;
     exportOptions.organTriangleStart = b.organTriangleStart;
+    exitIfInterrupted();
     std::vector<lsys::Diagnostic> e = ext == ".obj"
                                           ? turtle::writeObj(out, b.plant, b.mesh, exportOptions)
                                           : turtle::writeGltf(out, b.plant, b.mesh, exportOptions);
@@ -119,9 +132,12 @@ void addMeshCommand(CLI::App& app, std::function<int()>& run) {
     cmd->add_option("--width-scale", o->widthScale,
                     "World units per line-width unit (overrides 'line width scale:'); for "
                     "grammars written with cpfg pixel widths")
-        ->check(CLI::PositiveNumber);
+        ->check(kFinite & CLI::PositiveNumber);
     cmd->add_option("--max-triangles", o->maxTriangles,
                     "Stop with an error if the mesh would exceed this many triangles")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--max-memory", o->maxMemoryMiB,
+                    "Memory limit in MiB (default: 80% of the memory the process may use)")
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--stats", o->stats,
                   "Write bone, vertex and triangle counts and the time of each stage to "

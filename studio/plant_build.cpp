@@ -9,6 +9,7 @@
 #include "studio/commands.h"
 #include "studio/default_tree.h"  // generated from examples/default_tree.lsys
 #include "studio/grammar_input.h"
+#include "studio/interrupt.h"
 #include "studio/memory.h"
 #include "turtle/export_gltf.h"
 #include "turtle/organs.h"
@@ -24,6 +25,7 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
     using Clock = std::chrono::steady_clock;
     auto t = Clock::now();
     auto lap = [&](const char* stage) {
+        exitIfInterrupted();  // between stages; the watchdog covers the stages themselves
         auto now = Clock::now();
         if (times) times->emplace_back(stage, std::chrono::duration<double>(now - t).count());
         t = now;
@@ -54,8 +56,8 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
     turtle::InterpretOptions interpretOptions;
     interpretOptions.lineWidthScale = o.widthScale;
     opt.queryHook = turtle::makeQueryHook(g, interpretOptions);
-    // Stay well inside what the machine has (the mesh needs room after the string).
-    opt.maxBytes = availableMemoryBytes() / 10 * 4;
+    // Half the limit for the string: the mesh needs room after it.
+    opt.maxBytes = o.memory.bytes / 2;
     lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(g, opt);
     if (!d.ok()) {
         printDiagnostics(d.diagnostics);
@@ -67,6 +69,7 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
             printDiagnostics(e);
             return fail(kExitRuntime);
         }
+        exitIfInterrupted();
     }
     if (std::vector<lsys::Diagnostic> e = d.value->finish(); !e.empty()) {
         printDiagnostics(e);
@@ -107,6 +110,15 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
                                "(--max-triangles; lower --subdiv or --sides)",
                                triangles, o.maxTriangles));
         return fail(kExitRuntime);
+    }
+    if (o.memory.bytes > 0) {
+        const uint64_t needed = residentBytes() + estimatedMeshBytes(triangles, o.subdiv);
+        if (needed > o.memory.bytes) {
+            printError(o.errorPath,
+                       overMemoryLimit(fmt::format("the mesh of {} triangles", triangles),
+                                       needed, o.memory, "lower --subdiv, --sides or the steps"));
+            return fail(kExitRuntime);
+        }
     }
     BuiltPlant built;
     if (cage.faceCount() > 0) {

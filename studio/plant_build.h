@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "studio/memory.h"
 #include "turtle/plant.h"
 #include "turtle/subdivide.h"
 
@@ -28,6 +29,9 @@ struct PlantRequest {
     int sides = 8;                       ///< vertices around each tube ring
     std::optional<double> widthScale;    ///< overrides the grammar's line width scale
     uint64_t maxTriangles = 20'000'000;  ///< more triangles than this is an error
+    /// The memory limit: half of it bounds the derived string, and the mesh is checked
+    /// against it before the refinement allocates (bytes 0: no limit).
+    MemoryLimit memory;
     /// Named in limit and refinement errors (the file the mesh is for, usually the output).
     std::string errorPath;
     /// Run after interpretation, before the expensive stages: a status other than kExitOk

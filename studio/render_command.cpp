@@ -3,7 +3,6 @@
 // checked before the plant is built, so bad input exits with status 2 before any work.
 
 #include <fmt/format.h>
-#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -22,6 +21,8 @@
 #include "render/scene.h"
 #include "studio/commands.h"
 #include "studio/grammar_input.h"
+#include "studio/interrupt.h"
+#include "studio/memory.h"
 #include "studio/plant_build.h"
 #include "studio/scene_file.h"
 #include "turtle/subdivide.h"
@@ -31,6 +32,9 @@ namespace sylva::studio {
 namespace {
 
 namespace fs = std::filesystem;
+
+// --aovs adds Z, N.X, N.Y, N.Z and boneId after R, G, B, A.
+constexpr int kAovChannels = 5;
 
 struct RenderOptions {
     std::string file;
@@ -51,25 +55,9 @@ struct RenderOptions {
     std::optional<int> sides;
     std::optional<double> widthScale;
     std::optional<uint64_t> maxTriangles;
+    std::optional<uint64_t> maxMemoryMiB;
     bool quiet = false;
 };
-
-// Set by SIGINT; the render's progress callback returns false once it is set.
-std::atomic<bool> gInterrupted{false};
-static_assert(std::atomic<bool>::is_always_lock_free);
-
-extern "C" void onInterrupt(int) {
-    gInterrupted.store(true);
-    // A second Ctrl-C ends the program at once.
-    signal(SIGINT, SIG_DFL);
-}
-
-void catchInterrupt() {
-    struct sigaction action {};
-    action.sa_handler = onInterrupt;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, nullptr);
-}
 
 // 1234567 -> "1,234,567".
 std::string grouped(uint64_t n) {
@@ -92,7 +80,7 @@ class ProgressBar {
   public:
     explicit ProgressBar(bool enabled) : enabled_(enabled) {}
     bool update(double fraction) {
-        if (gInterrupted.load()) return false;
+        if (interrupted()) return false;
         if (!enabled_) return true;
         const auto now = Clock::now();
         const double elapsed = std::chrono::duration<double>(now - start_).count();
@@ -202,11 +190,11 @@ bool applyOptions(const RenderOptions& o, SceneFile& scene) {
 int runRender(const RenderOptions& o) {
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
-    catchInterrupt();
+    catchInterrupts(o.output.empty() ? std::string("sylva render") : o.output);
 
     // 1. Everything the user gave, checked before any work.
     SceneFile scene;
-    const bool isScene = fs::path(o.file).extension() == ".toml";
+    const bool isScene = lowerExtension(o.file) == ".toml";
     if (isScene) {
         lsys::Result<SceneFile> parsed = readSceneFile(o.file);
         if (!parsed.ok()) {
@@ -260,18 +248,31 @@ int runRender(const RenderOptions& o) {
         printDiagnostics(e);
         return kExitInput;
     }
+    if (o.output.empty()) catchInterrupts(scene.output);  // the name from the scene file
+
+    // The image is checked against the memory limit before anything is allocated; the plants
+    // get what it leaves.
+    const MemoryLimit limit = memoryLimit(o.maxMemoryMiB, kDefaultMemoryPercent);
+    const uint64_t imageBytes = render::imageBytes(scene.settings.width, scene.settings.height,
+                                                   scene.settings.aovs ? kAovChannels : 0);
+    if (limit.bytes > 0 && imageBytes >= limit.bytes) {
+        printError(scene.output,
+                   overMemoryLimit(fmt::format("a {}x{} image{}", scene.settings.width,
+                                               scene.settings.height,
+                                               scene.settings.aovs ? " with --aovs" : ""),
+                                   imageBytes, limit, "lower --size"));
+        return kExitRuntime;
+    }
 
     // 2. The plants and the scene.
     render::Scene world;
     std::vector<uint32_t> plantIds;
     for (ScenePlant& p : scene.plants) {
         p.request.errorPath = scene.output;
+        p.request.memory = limit;
+        if (limit.bytes > 0) p.request.memory.bytes -= imageBytes;
         PlantBuild build = buildPlant(p.request);
         if (!build.built) return build.exitCode;
-        if (gInterrupted.load()) {
-            printError(scene.output, "interrupted; no image written");
-            return kExitRuntime;
-        }
         plantIds.push_back(
             world.addPlant(std::move(build.built->mesh), build.built->organTriangleStart));
     }
@@ -295,6 +296,12 @@ int runRender(const RenderOptions& o) {
             render::frameView(scene.camera.view, scene.camera.projection, world.framingPoints(),
                               aspect, scene.camera.margin, scene.camera.camera.fovY);
     }
+    if (std::vector<lsys::Diagnostic> e = render::checkTraceable(world, camera); !e.empty()) {
+        for (lsys::Diagnostic& d : e)
+            if (d.file.empty()) d.file = scene.output;
+        printDiagnostics(e);
+        return kExitRuntime;
+    }
     // 3. The render, with a progress bar on a terminal.
     ProgressBar bar(!o.quiet && isatty(STDERR_FILENO));
     render::RenderStats stats;
@@ -302,10 +309,7 @@ int runRender(const RenderOptions& o) {
         world, camera, scene.environment, scene.palette, scene.settings,
         [&bar](double fraction) { return bar.update(fraction); }, &stats);
     bar.clear();
-    if (gInterrupted.load()) {
-        printError(scene.output, "interrupted; no image written");
-        return kExitRuntime;
-    }
+    exitIfInterrupted();
     if (!image.ok()) {
         printDiagnostics(image.diagnostics);
         return kExitRuntime;
@@ -361,7 +365,7 @@ void addRenderCommand(CLI::App& app, std::function<int()>& run) {
                     "ortho- before any of them");
     cmd->add_option("--sun", o->sun, "Sun direction AZIMUTH,ELEVATION in degrees (-30,45)");
     cmd->add_option("--exposure", o->exposure, "Exposure in stops (default 0)")
-        ->check(CLI::Range(-30.0, 30.0));
+        ->check(kFinite & CLI::Range(-30.0, 30.0));
     cmd->add_flag("--no-ground", o->noGround, "No ground plane: a transparent background");
     cmd->add_flag("--aovs", o->aovs,
                   "Add depth, normal and bone id channels (needs an .exr output)");
@@ -381,10 +385,13 @@ void addRenderCommand(CLI::App& app, std::function<int()>& run) {
         ->check(CLI::Range(3, 64));
     cmd->add_option("--width-scale", o->widthScale,
                     "World units per line-width unit (overrides 'line width scale:')")
-        ->check(CLI::PositiveNumber);
+        ->check(kFinite & CLI::PositiveNumber);
     cmd->add_option("--max-triangles", o->maxTriangles,
                     "Stop with an error if a plant's mesh would exceed this many triangles "
                     "(default 20000000)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--max-memory", o->maxMemoryMiB,
+                    "Memory limit in MiB (default: 80% of the memory the process may use)")
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--quiet", o->quiet, "No progress bar and no closing line");
     cmd->callback([o, &run]() { run = [o]() { return runRender(*o); }; });

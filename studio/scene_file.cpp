@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <string_view>
 
@@ -23,6 +24,17 @@ namespace {
 
 namespace fs = std::filesystem;
 using render::Vec3;
+
+// Bounds of where things may stand, so that the renderer (Embree traces in float and asserts
+// that ray origins stay within about 1.8e18) never sees a position it cannot handle, and a
+// plant is not placed where float keeps no detail of it: a million metres from the origin
+// (float still resolves 6 cm there), scales up to a million, angles up to 1e6 degrees.
+constexpr double kMaxCoordinate = 1e6;
+constexpr const char* kCoordinateRange = "from -1e6 to 1e6 (metres from the origin)";
+constexpr double kMaxScale = 1e6;
+constexpr const char* kScaleRange = "positive and at most 1e6";
+constexpr double kMaxAngle = 1e6;
+constexpr const char* kAngleRange = "from -1e6 to 1e6 degrees";
 
 const char* typeName(toml::node_type t) {
     switch (t) {
@@ -108,6 +120,18 @@ class Reader {
         wrongType(n, what, "a number");
         return std::nullopt;
     }
+    // A number stored as a float: checked in that type, so that 1e39 is an error rather than
+    // an infinity after the conversion.
+    std::optional<double> floatNumber(const toml::node& n, std::string_view what) {
+        std::optional<double> v = number(n, what);
+        if (v && std::abs(*v) > std::numeric_limits<float>::max()) {
+            error(n.source(), fmt::format("{} must be a finite 32-bit float (at most {:g} in "
+                                          "magnitude), not {:g}",
+                                          what, std::numeric_limits<float>::max(), *v));
+            return std::nullopt;
+        }
+        return v;
+    }
     // A number in [lo, hi] (either bound may be infinite).
     std::optional<float> numberIn(const toml::node& n, std::string_view what, double lo, double hi,
                                   std::string_view range) {
@@ -117,6 +141,7 @@ class Reader {
             error(n.source(), fmt::format("{} must be {}, not {}", what, range, *v));
             return std::nullopt;
         }
+        if (!floatNumber(n, what)) return std::nullopt;
         return static_cast<float>(*v);
     }
     std::optional<int64_t> integer(const toml::node& n, std::string_view what, int64_t lo,
@@ -160,7 +185,7 @@ class Reader {
         for (int i = 0; i < 3; ++i) {
             std::optional<float> v;
             if (range.empty()) {
-                if (std::optional<double> d = number((*a)[i], what)) v = float(*d);
+                if (std::optional<double> d = floatNumber((*a)[i], what)) v = float(*d);
             } else {
                 v = numberIn((*a)[i], what, lo, hi, range);
             }
@@ -285,10 +310,12 @@ struct Parser {
                 }
             } else if (key == "position") {
                 positionAt = v.source();
-                set(c.camera.position, r.vec3(v, "camera.position"));
+                set(c.camera.position, r.vec3(v, "camera.position", -kMaxCoordinate,
+                                              kMaxCoordinate, kCoordinateRange));
             } else if (key == "target") {
                 targetAt = v.source();
-                set(c.camera.target, r.vec3(v, "camera.target"));
+                set(c.camera.target, r.vec3(v, "camera.target", -kMaxCoordinate, kMaxCoordinate,
+                                            kCoordinateRange));
             } else if (key == "up") {
                 upAt = v.source();
                 set(c.camera.up, r.vec3(v, "camera.up"));
@@ -297,7 +324,8 @@ struct Parser {
                 set(c.camera.fovY, r.numberIn(v, "camera.fov", 1, 170, "from 1 to 170 degrees"));
             } else if (key == "height") {
                 heightAt = v.source();
-                set(c.camera.height, r.numberIn(v, "camera.height", 1e-6, HUGE_VAL, "positive"));
+                set(c.camera.height, r.numberIn(v, "camera.height", 1e-6, 2 * kMaxCoordinate,
+                                                        "positive and at most 2e6"));
             } else if (key == "margin") {
                 marginAt = v.source();
                 set(c.margin, r.numberIn(v, "camera.margin", 0, 0.45, "from 0 to 0.45"));
@@ -423,13 +451,14 @@ struct Parser {
             if (key == "enabled")
                 set(g.enabled, r.boolean(v, "ground.enabled"));
             else if (key == "height")
-                set(g.height, r.number(v, "ground.height"));
+                set(g.height, r.numberIn(v, "ground.height", -kMaxCoordinate, kMaxCoordinate,
+                                         kCoordinateRange));
             else if (key == "color")
                 set(g.color, r.vec3(v, "ground.color", 0, 1, "from 0 to 1 (an albedo)"));
             else if (key == "variation")
                 set(g.variation, r.numberIn(v, "ground.variation", 0, 1, "from 0 to 1"));
             else if (key == "haze_distance")
-                set(g.hazeDistance, r.number(v, "ground.haze_distance"));
+                set(g.hazeDistance, r.floatNumber(v, "ground.haze_distance"));
             else
                 r.unknownKey(k, "[ground]", keys);
         }
@@ -569,15 +598,18 @@ struct Parser {
                 if (std::optional<std::string> p = r.string(v, name))
                     plantName = std::pair{*p, v.source()};
             } else if (key == "translation") {
-                if (std::optional<Vec3> p = r.vec3(v, name)) translation = {p->x, p->y, p->z};
+                if (std::optional<Vec3> p =
+                        r.vec3(v, name, -kMaxCoordinate, kMaxCoordinate, kCoordinateRange))
+                    translation = {p->x, p->y, p->z};
             } else if (key == "rotation") {
-                if (std::optional<Vec3> p = r.vec3(v, name)) rotation = {p->x, p->y, p->z};
+                if (std::optional<Vec3> p = r.vec3(v, name, -kMaxAngle, kMaxAngle, kAngleRange))
+                    rotation = {p->x, p->y, p->z};
             } else if (key == "scale") {
                 if (v.is_array()) {
-                    if (std::optional<Vec3> p = r.vec3(v, name, 1e-9, HUGE_VAL, "positive"))
+                    if (std::optional<Vec3> p = r.vec3(v, name, 1e-9, kMaxScale, kScaleRange))
                         scale = {p->x, p->y, p->z};
                 } else if (std::optional<float> s =
-                               r.numberIn(v, name, 1e-9, HUGE_VAL, "positive")) {
+                               r.numberIn(v, name, 1e-9, kMaxScale, kScaleRange)) {
                     scale = {*s, *s, *s};
                 }
             } else {

@@ -4,6 +4,8 @@ add_executable(studio_tests
     expand_cli_test.cpp
     mesh_cli_test.cpp
     render_cli_test.cpp
+    limits_cli_test.cpp
+    memory_test.cpp
     scene_file_test.cpp
 )
 # util: forkpty, for the progress bar on a terminal.

@@ -381,9 +381,10 @@ TEST_F(RenderCli, InterruptLeavesNoPartialFile) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - stopped).count();
     const std::string err = readFile(errPath);
-    EXPECT_EQ(status, 1) << err;
-    EXPECT_TRUE(contains(err, "interrupted; no image written")) << err;
-    EXPECT_LT(seconds, 20.0) << "the render did not stop promptly";
+    // 128 + SIGINT, within a second (docs/cli.md, "Interrupting").
+    EXPECT_EQ(status, 130) << err;
+    EXPECT_TRUE(contains(err, "interrupted by SIGINT; nothing written")) << err;
+    EXPECT_LT(seconds, 1.0) << "the render did not stop promptly";
     EXPECT_EQ(files(), (std::set<std::string>{"stdout.txt", "stderr.txt"}));
 }
 

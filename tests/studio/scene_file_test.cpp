@@ -360,7 +360,21 @@ TEST(SceneFile, BadValues) {
               "2:8: materials.leaf is empty: give at least one material, or leave it out for "
               "the default ones");
     EXPECT_EQ(onlyError("[[instance]]\nscale = 0\n"),
-              "2:9: instance[0].scale must be positive, not 0");
+              "2:9: instance[0].scale must be positive and at most 1e6, not 0");
+    // Bounds that keep every ray within what Embree traces, and values checked as the floats
+    // they are stored in (FLT_MAX is 3.40282e+38).
+    EXPECT_EQ(onlyError("[[instance]]\ntranslation = [0, 2e6, 0]\n"),
+              "2:19: instance[0].translation must be from -1e6 to 1e6 (metres from the origin), "
+              "not 2000000");
+    EXPECT_EQ(onlyError("[camera]\nposition = [1e19, 1, 1]\ntarget = [0, 0, 0]\n"),
+              "2:13: camera.position must be from -1e6 to 1e6 (metres from the origin), not "
+              "1e+19");
+    EXPECT_EQ(onlyError("[sun]\nintensity = 1e39\n"),
+              "2:13: sun.intensity must be a finite 32-bit float (at most 3.40282e+38 in "
+              "magnitude), not 1e+39");
+    EXPECT_EQ(onlyError("[ground]\nhaze_distance = -1e39\n"),
+              "2:17: ground.haze_distance must be a finite 32-bit float (at most 3.40282e+38 in "
+              "magnitude), not -1e+39");
     EXPECT_EQ(onlyError("[plant]\nsides = 2\n"), "2:9: plant.sides must be from 3 to 64, not 2");
     EXPECT_EQ(onlyError("[plant]\nsubdiv = 5\n"), "2:10: plant.subdiv must be from 0 to 4, not 5");
     EXPECT_EQ(onlyError("[plant]\nwidth_scale = 0\n"),
