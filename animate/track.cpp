@@ -25,6 +25,13 @@ double wrapTime(double t, double start, double period) {
     return wrapped >= start + period ? start : wrapped;
 }
 
+// The keys an evaluation may read: a track whose arrays disagree in length (which validate()
+// reports) is evaluated over the keys both arrays have.
+template <class T>
+size_t keyCount(const Track<T>& track) {
+    return std::min(track.time.size(), track.value.size());
+}
+
 // How a cursor's interval is evaluated.
 enum Mode : uint8_t {
     kConstant,  // coeff[0]
@@ -158,7 +165,7 @@ void squadInnerPoints(const Track<glm::quat>& track, std::vector<glm::quat>& poi
 template <class T>
 void innerPoints(const Track<T>& track, size_t i, T& leaving, T& arriving) {
     if constexpr (!kIsQuat<T>) {
-        if (track.control.size() == 2 * track.size()) {
+        if (track.control.size() == 2 * track.size() && track.value.size() == track.size()) {
             leaving = track.control[2 * i];
             arriving = track.control[2 * i + 3];
             return;
@@ -168,7 +175,7 @@ void innerPoints(const Track<T>& track, size_t i, T& leaving, T& arriving) {
     Track<T> local;
     local.interpolation = track.interpolation;
     local.extrapolation = Extrapolation::Clamp;
-    const size_t n = track.size();
+    const size_t n = keyCount(track);
     const bool loop = track.extrapolation == Extrapolation::Loop && n >= 3;
     const size_t first = i > 0 || !loop ? (i > 0 ? i - 1 : i) : n - 2;
     const double period = track.time[n - 1] - track.time[0];
@@ -295,7 +302,7 @@ void setSegment(const Track<T>& track, TrackCursor<T>& c, size_t i) {
 // common case of playing forward), else a binary search.
 template <class T>
 void locate(const Track<T>& track, TrackCursor<T>& c, double t) {
-    const size_t n = track.size();
+    const size_t n = keyCount(track);
     if (n == 0) return setConstant(c, neutral<T>(), -kInf, kInf, -1);
     const std::vector<double>& time = track.time;
     if (n == 1) return setConstant(c, track.value[0], -kInf, kInf, 0);
