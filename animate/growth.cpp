@@ -626,6 +626,14 @@ std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
     // organs appended after the refined tubes.
     const turtle::Cage cage = turtle::buildTubes(plant, m.options.tubes);
     t->cageVertices = cage.vertexCount();
+    if (m.options.maxTriangles > 0) {
+        // Organs are a few hundred triangles each at most; the refined cage is the bulk.
+        const uint64_t triangles = turtle::refinedTriangleCount(cage, m.options.subdivisionLevel);
+        if (triangles > m.options.maxTriangles)
+            return {error("growth: step " + std::to_string(step) + "'s tubes would have " +
+                          std::to_string(triangles) + " triangles, over the limit of " +
+                          std::to_string(m.options.maxTriangles))};
+    }
     if (cage.faceCount() > 0) {
         lsys::Result<turtle::Refinement> r =
             turtle::buildRefinement(cage, m.options.subdivisionLevel);

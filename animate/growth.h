@@ -93,6 +93,9 @@ struct GrowthOptions {
     /// k+1's organs; off: they vanish at the step's start and a frame has exactly plant k+1's
     /// built mesh layout.
     bool fadeDyingOrgans = true;
+    /// prepare fails when a step's mesh would have more triangles than this, checked from the
+    /// cage's face sizes before the refinement allocates (0: no limit).
+    uint64_t maxTriangles = 0;
 };
 
 /// A growth sequence: the plants of steps 0..n and, per step k (plant k -> plant k+1), its
@@ -126,7 +129,7 @@ class GrowthSequence {
     const GrowthOptions& options() const;
 
     /// Builds step k's topology (cage, refinement, mesh) if it is not built yet. Fails when
-    /// the refinement cannot be built.
+    /// the refinement cannot be built or the mesh would exceed options().maxTriangles.
     std::vector<lsys::Diagnostic> prepare(size_t step);
     /// True when step k's topology is built.
     bool prepared(size_t step) const;

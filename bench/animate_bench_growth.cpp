@@ -23,6 +23,7 @@
 #include "animate/wind.h"
 #include "lsystem/derive.h"
 #include "lsystem/parse.h"
+#include "turtle/tubes.h"
 #include "turtle/turtle.h"
 
 namespace {
@@ -126,6 +127,23 @@ void BM_GrowthFrameLastStep_DefaultTree(benchmark::State& state) {
 void BM_GrowthFrameLastStep_Fig2_8(benchmark::State& state) {
     growthFrame(state, "abop/fig2_8.lsys", true);
 }
+// The buildTubes share of a frame: the cage of the last plant, as each frame builds it.
+void growthTubes(benchmark::State& state, const std::string& file) {
+    const turtle::Plant& plant = growthSteps(file).back().plant;
+    for (auto _ : state) {
+        turtle::Cage cage = turtle::buildTubes(plant);
+        benchmark::DoNotOptimize(cage.positions.data());
+    }
+    state.counters["bones"] = double(plant.skeleton.size());
+}
+void BM_GrowthTubesLastStep_DefaultTree(benchmark::State& state) {
+    growthTubes(state, "default_tree.lsys");
+}
+void BM_GrowthTubesLastStep_Fig2_8(benchmark::State& state) {
+    growthTubes(state, "abop/fig2_8.lsys");
+}
+BENCHMARK(BM_GrowthTubesLastStep_DefaultTree)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GrowthTubesLastStep_Fig2_8)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GrowthSetup_DefaultTree)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GrowthFrameLastStep_DefaultTree)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GrowthFrameLastStep_Fig2_8)->Unit(benchmark::kMillisecond);

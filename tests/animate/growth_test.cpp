@@ -19,6 +19,9 @@
 // - joints stay joined in between (every child's base at its parent's tip, 1e-5, at
 //   fraction 0.37) and the steps join: fraction 1 of step k equals fraction 0 of step k+1
 //   for every bone of plant k+1 (1e-5);
+// - buildTubes' topology (faces, face materials, vertex count, u) is the same for the
+//   interpolated skeleton at fractions 0, 0.3, 1 as for plant k+1 (exactly); a triangle
+//   limit stops a step before it is built;
 // - the topology is built once per step: many frames of each step, in any order, leave
 //   topologyBuilds() equal to the number of steps; a released step is rebuilt and counted;
 // - easing: smoothstep 3f^2 - 2f^3 (exact at 0, 1/4, 1/2, 1) and linear.
@@ -486,6 +489,36 @@ TEST(Growth, FractionZeroHasStepKsExtent) {
     const lsys::Grammar tree = parseFile(SYLVA_EXAMPLES_DIR "/default_tree.lsys");
     checkExtentAtZero(tree, true, true);
     checkExtentAtZero(tree, false, false);
+}
+
+TEST(Growth, TheCageTopologyDependsOnlyOnTheStructure) {
+    // buildTubes on the interpolated skeleton at any fraction gives plant k+1's faces, face
+    // materials, vertex count and uvs' u exactly: only positions (and v, weights) change.
+    const lsys::Grammar g = parse(kGrowing);
+    GrowthSequence s = sequence(g);
+    for (size_t k = 0; k < s.stepCount(); ++k) {
+        const turtle::Cage end = turtle::buildTubes(s.plant(k + 1).plant, s.options().tubes);
+        for (double f : {0.0, 0.3, 1.0}) {
+            turtle::Plant p;
+            s.interpolatedPlant(k, f, p);
+            const turtle::Cage c = turtle::buildTubes(p, s.options().tubes);
+            ASSERT_EQ(c.vertexCount(), end.vertexCount());
+            EXPECT_EQ(c.faceSize, end.faceSize);
+            EXPECT_EQ(c.faceIndices, end.faceIndices);
+            EXPECT_EQ(c.faceMaterial, end.faceMaterial);
+            for (size_t v = 0; v < c.vertexCount(); ++v) EXPECT_EQ(c.uvs[v][0], end.uvs[v][0]);
+        }
+    }
+}
+
+TEST(Growth, ATriangleLimitStopsAStep) {
+    const lsys::Grammar g = parse(kGrowing);
+    GrowthOptions o;
+    o.maxTriangles = 1000;
+    GrowthSequence s = sequence(g, o);
+    EXPECT_FALSE(s.prepare(s.stepCount() - 1).empty());
+    EXPECT_FALSE(s.prepared(s.stepCount() - 1));
+    EXPECT_EQ(s.topologyBuilds(), 0u);
 }
 
 TEST(Growth, Easing) {
