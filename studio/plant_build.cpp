@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "lsystem/derive.h"
@@ -55,6 +56,10 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
     opt.seed = o.seed;
     turtle::InterpretOptions interpretOptions;
     interpretOptions.lineWidthScale = o.widthScale;
+    // Every segment becomes a tube of at least 2 x sides triangles, so a plant with more
+    // segments than this is over --max-triangles anyway: stop it before its tubes are built.
+    interpretOptions.maxSegments = std::min<uint64_t>(
+        interpretOptions.maxSegments, std::max<uint64_t>(1, o.maxTriangles / (2 * o.sides)));
     opt.queryHook = turtle::makeQueryHook(g, interpretOptions);
     // Half the limit for the string: the mesh needs room after it.
     opt.maxBytes = o.memory.bytes / 2;

@@ -124,6 +124,10 @@ inline V3 cross(V3 a, V3 b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 inline double norm(V3 a) { return std::sqrt(dot(a, a)); }
+// Positions and radii are stored as float: a value beyond FLT_MAX (or an infinity, or NaN) in
+// the double the turtle computes becomes an infinity in the mesh.
+inline bool fitsFloat(double v) { return std::abs(v) <= 3.4028234663852886e38; }
+inline bool fitsFloat(V3 a) { return fitsFloat(a.x) && fitsFloat(a.y) && fitsFloat(a.z); }
 
 // Rotates the pair (a, b) in its plane by the angle whose cosine and sine are c and s: a turns
 // toward b.
@@ -392,6 +396,12 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                 const double len = (np ? p[0] : 1.0) * st.scale;
                 const V3 base = st.pos;
                 st.pos = base + st.h * len;
+                if (!fitsFloat(st.pos)) [[unlikely]] {
+                    errModule = i;
+                    return fmt::format("module {} (`{}`): the turtle moves to ({:g}, {:g}, {:g}), "
+                                       "beyond what a 32-bit float holds (about 3.4e38)",
+                                       i, moduleName(g, s, i), st.pos.x, st.pos.y, st.pos.z);
+                }
                 if (!polygons.empty()) {
                     if (a == Act::DrawF && kBuild) addVertex(st.pos);
                     break;
@@ -401,13 +411,20 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
                     if (b >= ctx.maxSegments) [[unlikely]] {
                         errModule = i;
                         return fmt::format(
-                            "module {} (`{}`): the plant has more than {} segments (the limit, "
-                            "InterpretOptions::maxSegments)",
+                            "module {} (`{}`): the plant has more than {} segments, the segment "
+                            "limit (sylva mesh and sylva render set it from --max-triangles: "
+                            "every segment's tube has at least 2 x --sides triangles)",
                             i, moduleName(g, s, i), ctx.maxSegments);
                     }
                     const int32_t parent = st.bone;
-                    const float r =
-                        static_cast<float>(0.5 * st.width * ts.lineWidthScale * st.scale);
+                    const double radius = 0.5 * st.width * ts.lineWidthScale * st.scale;
+                    if (!fitsFloat(radius)) [[unlikely]] {
+                        errModule = i;
+                        return fmt::format("module {} (`{}`): the segment's radius is {:g}, "
+                                           "beyond what a 32-bit float holds (about 3.4e38)",
+                                           i, moduleName(g, s, i), radius);
+                    }
+                    const float r = static_cast<float>(radius);
                     uint32_t depth = 0;
                     if (parent >= 0) {
                         // The next segment on the same axis fixes its parent's tip radius.
@@ -439,6 +456,12 @@ std::string runTurtle(const Context& ctx, const Grammar& g, const LString& s, do
             case Act::MoveG: {
                 const double len = (np ? p[0] : 1.0) * st.scale;
                 st.pos = st.pos + st.h * len;
+                if (!fitsFloat(st.pos)) [[unlikely]] {
+                    errModule = i;
+                    return fmt::format("module {} (`{}`): the turtle moves to ({:g}, {:g}, {:g}), "
+                                       "beyond what a 32-bit float holds (about 3.4e38)",
+                                       i, moduleName(g, s, i), st.pos.x, st.pos.y, st.pos.z);
+                }
                 if (polygons.empty()) {
                     st.bone = -1;
                 } else if (a == Act::MoveF && kBuild) {

@@ -361,15 +361,19 @@ TEST(TurtleTropism, AngleScalesWithSinOfTheAngleToT) {
 }
 
 TEST(TurtleTropism, ElasticityModuleOverrides) {
+    // T = +X, e = 0.5 outside; @Ts(1, 0) sets e = 0 inside the branch. Inside, H stays +Y:
+    // with e = 0.5 the second bone would have turned 0.5 rad toward +X.
     InterpretOptions o;
     o.tropismDirection = std::array<double, 3>{1, 0, 0};
     o.elasticity = 0.5;
-    Plant p = plantOf("[@Ts(1,0)FF]F", "", o);
-    ASSERT_EQ(p.skeleton.size(), 3u);
-    EXPECT_VEC_NEAR(heading(p, 1), 0, 1, 0, kTol);  // no bending inside the branch
-    // The branch's elasticity does not leak out of it: the third bone starts fresh (its
-    // heading is drawn before tropism applies).
+    Plant p = plantOf("[@Ts(1,0)FF]FF", "", o);
+    ASSERT_EQ(p.skeleton.size(), 4u);
+    EXPECT_VEC_NEAR(heading(p, 1), 0, 1, 0, kTol);
+    // After `]` the outer e = 0.5 is back: the third bone is drawn before tropism bends it
+    // (+Y), the fourth after one bend of alpha = e |H x T| = 0.5 |(0,1,0) x (1,0,0)| = 0.5 rad
+    // toward +X: (sin 0.5, cos 0.5, 0). Had e = 0 leaked out of the branch it would be +Y.
     EXPECT_VEC_NEAR(heading(p, 2), 0, 1, 0, kTol);
+    EXPECT_VEC_NEAR(heading(p, 3), 0.4794255, 0.8775826, 0, kTol);
 }
 
 // ---- Skeleton ------------------------------------------------------------------------------
@@ -595,13 +599,29 @@ TEST(TurtleErrors, NaNAndInfiniteParameters) {
     EXPECT_NE(m.find("infinite"), std::string::npos) << m;
 }
 
+TEST(TurtleErrors, APositionBeyondFloatNamesTheModuleThatMadeIt) {
+    // 3e38 + 3e38 = 6e38 > FLT_MAX (3.4028e38): the second F, module 1, goes beyond.
+    Grammar g = axiomGrammar("F(3e38)F(3e38)F");
+    std::string m = errorOf(g.axiom, g);
+    EXPECT_NE(m.find("module 1 (`F`): the turtle moves to (0, 6e+38, 0)"), std::string::npos)
+        << m;
+    g = axiomGrammar("f(3e38)f(3e38)F");
+    m = errorOf(g.axiom, g);
+    EXPECT_NE(m.find("module 1 (`f`)"), std::string::npos) << m;
+    // A width beyond float: the radius of module 1 is 0.5 * 1e39.
+    g = axiomGrammar("!(1e39)F");
+    m = errorOf(g.axiom, g);
+    EXPECT_NE(m.find("module 1 (`F`): the segment's radius is 5e+38"), std::string::npos) << m;
+}
+
 TEST(TurtleErrors, SegmentLimit) {
     Grammar g = axiomGrammar("FFF");
     InterpretOptions o;
     o.maxSegments = 2;
     std::string m = errorOf(g.axiom, g, o);
     EXPECT_NE(m.find("module 2"), std::string::npos) << m;
-    EXPECT_NE(m.find("maxSegments"), std::string::npos) << m;
+    EXPECT_NE(m.find("more than 2 segments, the segment limit"), std::string::npos) << m;
+    EXPECT_NE(m.find("--max-triangles"), std::string::npos) << m;
     o.maxSegments = 3;
     EXPECT_TRUE(interpret(g.axiom, g, o).ok());
 }
