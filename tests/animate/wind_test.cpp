@@ -7,6 +7,8 @@
 // - the bend is capped: at 100x the strength no deflection reaches maxBend and the tip stays
 //   upwind of the wind direction;
 // - the tip moves downwind; a stiffer sibling bends less than a thinner one;
+// - on the default tree (367 bones) at 10x strength with full gusts every deflection is
+//   finite, non-negative and within its cap, and every posed rotation is unit (1e-5);
 // - continuity: between frames dt apart each deflection changes by at most B dt and each
 //   bone's own rotation by at most 2 B dt, B = windDeflectionSpeedBound (stated formula),
 //   over 2000 random times (and the bound is not vacuous: the largest change seen is > 5% of
@@ -19,13 +21,18 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "animate/pose.h"
 #include "animate/rig.h"
+#include "lsystem/derive.h"
+#include "lsystem/parse.h"
+#include "turtle/turtle.h"
 
 namespace sylva::animate {
 namespace {
@@ -83,6 +90,45 @@ Pose windPose(const Rig& rig, const WindRig& bound, const Wind& wind, double t) 
     return p;
 }
 
+TEST(Wind, OnTheDefaultTreeEveryBoneStaysWithinItsCap) {
+    // A real plant (367 bones, drooping under tropism, some nearly along the wind): at a
+    // strong, gusty wind every deflection is finite, at most min(maxBend, foldFraction *
+    // alpha_b), and every posed rotation is a unit quaternion (1e-5).
+    lsys::Result<lsys::Grammar> g =
+        lsys::parseGrammarFile(std::string(SYLVA_EXAMPLES_DIR) + "/default_tree.lsys");
+    ASSERT_TRUE(g.ok());
+    lsys::Result<lsys::LString> derived = lsys::derive(*g.value);
+    ASSERT_TRUE(derived.ok());
+    lsys::Result<lsys::LString> s = lsys::applyHomomorphism(*g.value, *derived.value);
+    ASSERT_TRUE(s.ok());
+    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, *g.value);
+    ASSERT_TRUE(plant.ok());
+    const Rig rig = buildRig(plant.value->skeleton);
+    ASSERT_EQ(rig.size(), 367u);
+    const WindRig bound = bindWind(rig);
+    Wind wind;
+    wind.strength = 3;
+    wind.gustiness = 1;
+    wind.turbulence = 1;
+    wind.direction = {1, 0, 0.5f};
+    const glm::vec3 w = glm::normalize(wind.direction);
+    std::vector<float> scratch;
+    for (double t : {0.0, 1.3, 7.7}) {
+        Pose pose = Pose::identity(rig.size());
+        applyWind(rig, bound, wind, t, pose, scratch);
+        for (size_t b = 0; b < rig.size(); ++b) {
+            const double alpha =
+                std::acos(std::clamp(double(glm::dot(bound.direction[b], w)), -1.0, 1.0));
+            const double d = windDeflection(rig, bound, wind, b, t);
+            ASSERT_TRUE(std::isfinite(d)) << b;
+            EXPECT_GE(d, 0.0);
+            EXPECT_LE(d, std::min(double(wind.maxBend), wind.foldFraction * alpha) + 1e-6) << b;
+            EXPECT_EQ(scratch[b], float(d));
+            EXPECT_NEAR(glm::length(pose.rotation[b]), 1.0f, 1e-5f) << b;
+        }
+    }
+}
+
 TEST(Wind, ZeroStrengthIsTheIdentityExactly) {
     const Rig rig = buildRig(verticalChain(6));
     const WindRig bound = bindWind(rig);
@@ -101,7 +147,9 @@ TEST(Wind, ZeroStrengthIsTheIdentityExactly) {
     wind.direction = {0, 0, 0};
     applyWind(rig, bound, wind, 1.7, after);
     EXPECT_TRUE(sameBits(before, after));
-    EXPECT_TRUE(sameBits(windPose(rig, bound, Wind{.strength = 0}, 3.0), Pose::identity(6)));
+    Wind calm;
+    calm.strength = 0;
+    EXPECT_TRUE(sameBits(windPose(rig, bound, calm, 3.0), Pose::identity(6)));
 }
 
 TEST(Wind, SteadyWindGivesTheAnalyticDeflectionGrowingTowardTheTip) {
