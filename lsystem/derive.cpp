@@ -22,7 +22,6 @@ constexpr uint64_t kPhaseProductions = 0;
 constexpr uint64_t kPhaseDecomposition = 1;    // + pass number
 constexpr uint64_t kPhaseHomomorphism = 1000;  // + pass number
 constexpr uint64_t kChoiceSalt = 0x5a17c0de5eedull;
-constexpr uint64_t kLoopBudget = 10'000'000;  // backward jumps one module's code may take
 
 /// How each symbol is rewritten by a rule set.
 enum class SymKind : uint8_t {
@@ -85,7 +84,9 @@ struct Job {
     uint64_t maxModules = 0;
     uint64_t maxBytes = 0;
     unsigned threads = 1;
-    int stepNumber = 0;  // for messages
+    int stepNumber = 0;       // for messages
+    uint64_t loopBudget = 0;  // backward jumps all code of this pass may take
+    uint64_t loopLimit = 0;   // the whole step's budget, for messages
 };
 
 /// A job with the fields every pass sets the same way.
@@ -107,12 +108,15 @@ Job makeJob(const Grammar& g, const RuleSet& rules, const Plan& plan, const LStr
     job.threads =
         opt.threads != 0 ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
     job.stepNumber = step;
+    job.loopBudget = opt.maxLoopsPerStep;
+    job.loopLimit = opt.maxLoopsPerStep;
     return job;
 }
 
 struct ChunkError {
     bool failed = false;
     bool limit = false;
+    bool loops = false;  // the loop budget ran out
     const Production* prod = nullptr;
     std::string message;
 };
@@ -145,6 +149,7 @@ class ChunkRewriter {
         env_.consts = job.g->program.consts.data();
         env_.globals = job.globals;
         code_ = job.g->program.code.data();
+        env_.loopBudget = job.loopBudget;
         symOut_ = t_.sym;
         psOut_ = t_.paramStart;
         parOut_ = t_.params;
@@ -179,6 +184,8 @@ class ChunkRewriter {
     size_t paramsWritten() const { return po_; }
     const ChunkError& error() const { return error_; }
     uint64_t applied() const { return applied_; }
+    /// Backward jumps charged to this chunk (a Fill pass charges only what Count did not run).
+    uint64_t loopsUsed() const { return job_.loopBudget - env_.loopBudget; }
 
   private:
     bool reserve(size_t modules, size_t params) {
@@ -241,7 +248,7 @@ class ChunkRewriter {
             double v = execute(code_, x.code, frame, env_);
             if (!std::isfinite(v)) {
                 if (env_.loopLimitHit) {
-                    fail(p, "a loop ran more than 10 million times");
+                    loopsExhausted(p);
                 } else {
                     fail(p,
                          fmt::format("parameter {} of '{}' became {}", paramPosition(t, x.param),
@@ -264,6 +271,12 @@ class ChunkRewriter {
         for (size_t k = 0; k < t.size(); ++k)
             if (param < t.paramStart[k + 1]) return job_.g->symbols[t.sym[k]];
         return "?";
+    }
+
+    void loopsExhausted(const Production& p) {
+        error_.failed = true;
+        error_.loops = true;
+        error_.prod = &p;
     }
 
     void fail(const Production& p, std::string message) {
@@ -326,18 +339,17 @@ class ChunkRewriter {
         for (uint32_t k = p.formals; k < p.frameSize; ++k) frame[k] = 0.0;
         env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^ mix64(pi + 1);
         env_.rng.counter = 0;
-        env_.loopBudget = kLoopBudget;
         if (p.pre.present()) {
             execute(code_, p.pre, frame, env_);
             if (env_.loopLimitHit) {
-                fail(p, "a loop ran more than 10 million times");
+                loopsExhausted(p);
                 return false;
             }
         }
         if (p.cond.present()) {
             double c = execute(code_, p.cond, frame, env_);
             if (env_.loopLimitHit) {
-                fail(p, "a loop ran more than 10 million times");
+                loopsExhausted(p);
                 return false;
             }
             if (c == 0.0) return false;
@@ -365,7 +377,12 @@ class ChunkRewriter {
                 ++applied_;
                 return;
             }
+            // The pre-statements and condition ran (and were charged) in the Count pass: this
+            // run, with the same inputs, takes the same loops, and is not charged again.
+            uint64_t charged = env_.loopBudget;
+            env_.loopBudget = UINT64_MAX;
             test(pi, i, frame);
+            env_.loopBudget = charged;
             if (!error_.failed) apply(pi, i, frame);
             return;
         }
@@ -433,11 +450,10 @@ class ChunkRewriter {
         env_.rng.key = RandomStream::makeKey(job_.seed, job_.step, job_.phase, i) ^
                        mix64(static_cast<uint64_t>(pi) + 1);
         env_.rng.counter = 1u << 20;
-        env_.loopBudget = kLoopBudget;
         if (p.post.present()) {
             execute(code_, p.post, frame, env_);
             if (env_.loopLimitHit) {
-                fail(p, "a loop ran more than 10 million times");
+                loopsExhausted(p);
                 return;
             }
         }
@@ -537,8 +553,21 @@ const char* rulesKind(const Grammar& g, const RuleSet* r) {
 /// production applied to, or errors.
 struct PassResult {
     uint64_t applied = 0;
+    uint64_t loops = 0;  ///< backward jumps taken by the pass's code
     std::vector<Diagnostic> errors;
 };
+
+/// The loop budget of a step (or of the homomorphism) ran out.
+Diagnostic loopError(const Grammar& g, const char* where, int step, uint64_t budget) {
+    Diagnostic d;
+    if (!g.files.empty()) d.file = g.files[0];
+    std::string at = step > 0 ? fmt::format("step {}", step) : std::string(where);
+    d.message = fmt::format(
+        "{}: loops in statements and expressions ran more than {} times (the loop budget per "
+        "step; sylva expand --max-loops raises it)",
+        at, budget);
+    return d;
+}
 
 PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
     PassResult result;
@@ -589,7 +618,16 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
         for (unsigned t = 0; t < threads; ++t) {
             const ChunkError& e = errors[t];
             if (!e.failed) continue;
-            if (e.limit) {
+            if (e.loops) {
+                // Named after the production that was running when the budget ran out.
+                result.errors.push_back(productionError(
+                    *job.g, *e.prod, job.stepNumber,
+                    fmt::format("loops in statements and expressions ran more than {} times "
+                                "(the loop budget per step; sylva expand --max-loops raises it), "
+                                "running out",
+                                job.loopLimit),
+                    rulesKind(*job.g, job.rules)));
+            } else if (e.limit) {
                 result.errors.push_back(limitError(
                     job, memoryCap ? total.modules : std::max(total.modules, job.maxModules + 1),
                     total.params, memoryCap));
@@ -635,6 +673,7 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
         w.run(0, n);
         errors[0] = w.error();
         applied[0] = w.applied();
+        result.loops = w.loopsUsed();
         if (failed(b, memoryCap && !(b.modules > job.maxModules))) return result;
         size_t m = w.modulesWritten(), p = w.paramsWritten();
         if (overLimit(m, p)) {
@@ -649,7 +688,19 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
     // Count, then fill. Template-only rule sets count from the templates; others choose their
     // productions in the counting pass and record the choices for the filling pass. Both
     // passes split the string the same way and every chunk writes in place.
+    // The loop budget is the pass's, not a chunk's: each chunk may spend all of it, and what
+    // the chunks spent together must fit in it (so the outcome does not depend on the split).
     std::vector<Bounds> counts(threads);
+    std::vector<uint64_t> loops(threads, 0);
+    auto loopsOver = [&](uint64_t budget) {
+        uint64_t sum = 0;
+        for (uint64_t l : loops) sum += l;
+        result.loops += sum;
+        if (sum <= budget) return false;
+        result.errors.push_back(
+            loopError(*job.g, rulesKind(*job.g, job.rules), job.stepNumber, job.loopLimit));
+        return true;
+    };
     if (exact) {
         runAll([&](unsigned t) { counts[t] = bound(job, cut[t], cut[t + 1]); });
     } else {
@@ -659,6 +710,7 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
             w.run(cut[t], cut[t + 1]);
             errors[t] = w.error();
             counts[t] = {w.modulesWritten(), w.paramsWritten()};
+            loops[t] = w.loopsUsed();
         });
     }
     Bounds total;
@@ -669,8 +721,10 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
         atM[t + 1] = atM[t] + counts[t].modules;
         atP[t + 1] = atP[t] + counts[t].params;
     }
-    if (failed(total, false)) return result;
+    if (failed(total, false) || loopsOver(job.loopBudget)) return result;
     std::fill(applied.begin(), applied.end(), 0);
+    Job fill = job;
+    fill.loopBudget = job.loopBudget - result.loops;
     if (overLimit(total.modules, total.params) || total.modules > 0xfffffff0ull ||
         total.params > 0xfffffff0ull) {
         result.errors.push_back(
@@ -679,14 +733,15 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
     }
     sizeBuffer(total.modules, total.params);
     runAll([&](unsigned t) {
-        ChunkRewriter w(job, targetAt(atM[t], atP[t], counts[t].modules, counts[t].params),
+        ChunkRewriter w(fill, targetAt(atM[t], atP[t], counts[t].modules, counts[t].params),
                         exact ? Mode::Direct : Mode::Fill, choices.data());
         w.run(cut[t], cut[t + 1]);
         errors[t] = w.error();
         applied[t] = w.applied();
+        loops[t] = w.loopsUsed();
     });
     out.paramStart[total.modules] = static_cast<uint32_t>(total.params);
-    failed(total, false);
+    if (!failed(total, false)) loopsOver(fill.loopBudget);
     return result;
 }
 
@@ -728,6 +783,14 @@ void applyCut(LString& s) {
     if (prov) s.origin.resize(w);
 }
 
+/// What a control block's loop error says.
+std::string blockLoops(uint64_t budget) {
+    return fmt::format(
+        "loops ran more than {} times (the loop budget per step; sylva expand "
+        "--max-loops raises it)",
+        budget);
+}
+
 Diagnostic blockError(const Grammar& g, const char* block, const std::string& what) {
     Diagnostic d;
     if (!g.files.empty()) d.file = g.files[0];
@@ -745,7 +808,7 @@ namespace {
 /// or the maximum depth is reached, composing provenance.
 std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, uint64_t seed,
                                   int step, double* globals, LString& s, LString& tmp,
-                                  FlatArray<uint32_t>& choices) {
+                                  FlatArray<uint32_t>& choices, uint64_t& loopBudget) {
     if (g.decomposition.empty()) return {};
     Plan plan = makePlan(g.decomposition, g.symbols.size());
     ContextTables context;
@@ -760,6 +823,7 @@ std::vector<Diagnostic> decompose(const Grammar& g, const DeriveOptions& opt, ui
         tmp.clear();
         PassResult r = rewritePass(job, tmp, choices);
         if (!r.errors.empty()) return r.errors;
+        loopBudget -= r.loops;
         if (r.applied == 0) break;
         if (job.provenance) {
             // Compose: origin in the step's input, not in the decomposition's input.
@@ -784,11 +848,14 @@ Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions optio
     env.globals = d.globals_.data();
     env.seed = &d.seed_;
     env.rng.key = RandomStream::makeKey(d.seed_, 0, 0x7fff, 0);
+    // Step 0 (the Start block, the axiom's parameters and its decomposition) has a budget of
+    // its own.
+    const uint64_t budget = d.options_.maxLoopsPerStep;
+    env.loopBudget = budget;
     if (grammar.start.present()) {
         execute(grammar.program.code.data(), grammar.start, nullptr, env);
         if (env.loopLimitHit) {
-            r.diagnostics.push_back(
-                blockError(grammar, "Start", "a loop ran more than 10 million times"));
+            r.diagnostics.push_back(blockError(grammar, "Start", blockLoops(budget)));
             return r;
         }
     }
@@ -814,8 +881,9 @@ Result<Derivation> Derivation::begin(const Grammar& grammar, DeriveOptions optio
             d.current_.origin[i] = static_cast<uint32_t>(i);
     }
     FlatArray<uint32_t> choices;
+    uint64_t loopsLeft = env.loopBudget;
     std::vector<Diagnostic> errs = decompose(grammar, d.options_, d.seed_, 0, d.globals_.data(),
-                                             d.current_, d.scratch_, choices);
+                                             d.current_, d.scratch_, choices, loopsLeft);
     if (!errs.empty()) {
         r.diagnostics = std::move(errs);
         return r;
@@ -840,15 +908,20 @@ std::vector<Diagnostic> Derivation::step() {
         globals_ = savedGlobals;
         return e;
     };
+    // One loop budget for the whole step: StartEach, the rewriting pass, decomposition and
+    // EndEach share it.
+    const uint64_t budget = options_.maxLoopsPerStep;
+    env.loopBudget = budget;
     if (g.startEach.present()) {
         env.rng.key = RandomStream::makeKey(seed_, static_cast<uint64_t>(stepNumber), 0x7ffd, 0);
         execute(g.program.code.data(), g.startEach, nullptr, env);
-        if (env.loopLimitHit)
-            return restore({blockError(g, "StartEach", "a loop ran more than 10 million times")});
+        if (env.loopLimitHit) return restore({blockError(g, "StartEach", blockLoops(budget))});
     }
+    uint64_t loopsLeft = env.loopBudget;
     Plan plan = makePlan(g.productions, g.symbols.size());
     Job job = makeJob(g, g.productions, plan, current_, options_, seed_, stepNumber,
                       kPhaseProductions, globals_.data());
+    job.loopBudget = loopsLeft;
     if (plan.needsBrackets) {
         buildContextTables(current_, g.contextSkip, context_);
         job.context = &context_;
@@ -856,17 +929,17 @@ std::vector<Diagnostic> Derivation::step() {
     next_.clear();
     PassResult r = rewritePass(job, next_, choices_);
     if (!r.errors.empty()) return restore(std::move(r.errors));
+    loopsLeft -= r.loops;
     size_t working = current_.bytesReserved() + next_.bytesReserved();
-    std::vector<Diagnostic> errs =
-        decompose(g, options_, seed_, stepNumber, globals_.data(), next_, scratch_, choices_);
+    std::vector<Diagnostic> errs = decompose(g, options_, seed_, stepNumber, globals_.data(), next_,
+                                             scratch_, choices_, loopsLeft);
     if (!errs.empty()) return restore(std::move(errs));
     if (g.hasCut) applyCut(next_);
     if (g.endEach.present()) {
         env.rng.key = RandomStream::makeKey(seed_, static_cast<uint64_t>(stepNumber), 0x7ffc, 0);
-        env.loopBudget = 10'000'000;
+        env.loopBudget = loopsLeft;
         execute(g.program.code.data(), g.endEach, nullptr, env);
-        if (env.loopLimitHit)
-            return restore({blockError(g, "EndEach", "a loop ran more than 10 million times")});
+        if (env.loopLimitHit) return restore({blockError(g, "EndEach", blockLoops(budget))});
     }
     std::swap(current_, next_);
     ++stepsDone_;
@@ -893,8 +966,9 @@ std::vector<Diagnostic> Derivation::finish() {
     env.globals = globals_.data();
     env.seed = &seed_;
     env.rng.key = RandomStream::makeKey(seed_, static_cast<uint64_t>(stepsDone_), 0x7ffb, 0);
+    env.loopBudget = options_.maxLoopsPerStep;
     execute(g.program.code.data(), g.end, nullptr, env);
-    if (env.loopLimitHit) return {blockError(g, "End", "a loop ran more than 10 million times")};
+    if (env.loopLimitHit) return {blockError(g, "End", blockLoops(options_.maxLoopsPerStep))};
     return {};
 }
 
@@ -919,9 +993,11 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
     FlatArray<uint32_t> choices;
     const LString* in = &s;
     bool multi = g.homomorphism.maxDepth > 1;
+    uint64_t loopsLeft = options.maxLoopsPerStep;  // all passes together
     for (uint32_t pass = 0; pass < g.homomorphism.maxDepth; ++pass) {
         Job job = makeJob(g, g.homomorphism, plan, *in, options, seed, 0, kPhaseHomomorphism + pass,
                           globals.data());
+        job.loopBudget = loopsLeft;
         // Contexts are always matched in the derived string, not in what the homomorphism
         // made of it (cpfg manual 4.3.2): later passes map each module back to its origin.
         job.ctx = &s;
@@ -934,6 +1010,7 @@ Result<LString> applyHomomorphism(const Grammar& g, const LString& s, const Deri
             r.diagnostics = std::move(pr.errors);
             return r;
         }
+        loopsLeft -= pr.loops;
         if (pass > 0 && job.provenance)
             for (uint32_t& o : next.origin) o = in->origin[o];
         std::swap(cur, next);

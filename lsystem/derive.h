@@ -10,6 +10,7 @@
 #include "lsystem/context.h"
 #include "lsystem/diagnostic.h"
 #include "lsystem/grammar.h"
+#include "lsystem/limits.h"
 #include "lsystem/lstring.h"
 
 namespace sylva::lsys {
@@ -26,9 +27,13 @@ struct DeriveOptions {
     uint64_t maxModules = 50'000'000;  ///< a step that would exceed this fails before allocating
     uint64_t maxBytes = 0;             ///< limit on the string's memory (0: none); checked before
                                        ///< allocating
-    bool provenance = false;           ///< fill LString::origin
-    unsigned threads = 0;              ///< worker threads (0: all cores); the result is the same
-    QueryHook queryHook;               ///< optional, see QueryHook
+    /// Backward jumps (loop iterations) all statements and expressions of one step may take
+    /// together: StartEach, the productions, decomposition and EndEach (Start with the
+    /// axiom, End, and the homomorphism each have one budget of their own)
+    uint64_t maxLoopsPerStep = kLoopBudgetPerStep;
+    bool provenance = false;  ///< fill LString::origin
+    unsigned threads = 0;     ///< worker threads (0: all cores); the result is the same
+    QueryHook queryHook;      ///< optional, see QueryHook
 };
 
 /// Figures for one derivation step.

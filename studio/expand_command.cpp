@@ -32,6 +32,7 @@ struct ExpandOptions {
     std::optional<uint64_t> maxMemoryMiB;
     unsigned threads = 0;
     bool includesAnywhere = false;
+    uint64_t maxLoops = lsys::kLoopBudgetPerStep;
 };
 
 bool writeAll(const std::string& s) {
@@ -87,6 +88,7 @@ int runExpand(const ExpandOptions& o) {
     opt.seed = o.seed;
     opt.maxModules = o.maxModules;
     opt.threads = o.threads;
+    opt.maxLoopsPerStep = o.maxLoops;
     if (o.maxMemoryMiB) {
         opt.maxBytes = *o.maxMemoryMiB << 20;
     } else {
@@ -185,6 +187,10 @@ void addExpandCommand(CLI::App& app, std::function<int()>& run) {
                     "Memory limit for the string in MiB (default: 60% of available memory)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--threads", o->threads, "Worker threads (0: all cores; same result)");
+    cmd->add_option("--max-loops", o->maxLoops,
+                    "Loop iterations all statement blocks of one derivation step may take "
+                    "together (default: 100000000)")
+        ->check(CLI::Range(uint64_t{1}, uint64_t{1} << 62));
     cmd->add_flag("--includes-anywhere", o->includesAnywhere,
                   "Let #include read files outside the grammar's folder (off: a shared "
                   "grammar reads only its own folder)");

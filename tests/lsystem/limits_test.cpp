@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "lsystem/derive.h"
 #include "lsystem/parse.h"
@@ -339,6 +340,84 @@ TEST(ContextMatching, TwoHundredThousandIgnoredModulesTakeOneLinearStep) {
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(out, std::string(200000, 'D') + "A");
     EXPECT_LT(seconds, 5.0);
+}
+
+// ---- the loop budget is per step ---------------------------------------------------------
+
+// `n` modules A, each running `pre` loop iterations in its pre-block and `post` in its
+// post-block (a while loop of k iterations takes k backward jumps), one step with a budget of
+// one million.
+Result<LString> loopStep(size_t n, int pre, int post, unsigned threads) {
+    std::string text = "axiom: " + std::string(n, 'A') + "\n" + "A : { i = 0; while (i < " +
+                       std::to_string(pre) +
+                       ") { i = i + 1; } } * "
+                       "{ j = 0; while (j < " +
+                       std::to_string(post) + ") { j = j + 1; } } --> B\n";
+    Result<Grammar> g = parseGrammarString(text, "loops.lsys");
+    EXPECT_TRUE(g.ok());
+    if (!g.ok()) return {};
+    static std::vector<Grammar> keep;  // the grammar outlives the result's diagnostics
+    keep.push_back(std::move(*g.value));
+    DeriveOptions o;
+    o.steps = 1;
+    o.maxLoopsPerStep = 1'000'000;
+    o.threads = threads;
+    return derive(keep.back(), o);
+}
+
+TEST(LoopBudget, IsSharedByAllModulesOfAStep) {
+    // 1000 modules x 999 = 999,000 iterations fit in 1,000,000; x 1001 = 1,001,000 do not,
+    // though each module alone is a thousand times below the budget.
+    Result<LString> ok = loopStep(1000, 999, 0, 1);
+    ASSERT_TRUE(ok.ok()) << ok.diagnostics[0].message;
+    EXPECT_EQ(ok.value->size(), 1000u);
+    Result<LString> over = loopStep(1000, 1001, 0, 1);
+    ASSERT_FALSE(over.ok());
+    ASSERT_EQ(over.diagnostics.size(), 1u);
+    EXPECT_EQ(over.diagnostics[0].file, "loops.lsys");
+    EXPECT_EQ(over.diagnostics[0].line, 2u);
+    EXPECT_NE(over.diagnostics[0].message.find(
+                  "step 1: loops in statements and expressions ran more than 1000000 times (the "
+                  "loop budget per step; sylva expand --max-loops raises it)"),
+              std::string::npos)
+        << over.diagnostics[0].message;
+}
+
+TEST(LoopBudget, SameOutcomeOnOneThreadAndTwo) {
+    // 70,000 modules (past the parallel threshold of 65,536) x (7 + 7) = 980,000 fit; x (7 +
+    // 8) = 1,050,000 do not. With two threads the pre-blocks run in a counting pass and again
+    // in the filling pass; the second run must not be charged.
+    for (unsigned threads : {1u, 2u}) {
+        Result<LString> ok = loopStep(70000, 7, 7, threads);
+        EXPECT_TRUE(ok.ok()) << threads << " threads: " << ok.diagnostics[0].message;
+        Result<LString> over = loopStep(70000, 7, 8, threads);
+        ASSERT_FALSE(over.ok()) << threads << " threads";
+        EXPECT_NE(over.diagnostics[0].message.find("the loop budget per step"), std::string::npos)
+            << over.diagnostics[0].message;
+    }
+}
+
+TEST(LoopBudget, ControlBlocksShareTheStepsBudget) {
+    // StartEach takes 600,000 iterations and each of 1000 modules 500: 1,100,000 in step 1.
+    std::string text = "StartEach: { k = 0; while (k < 600000) { k = k + 1; } }\naxiom: " +
+                       std::string(1000, 'A') +
+                       "\nA : { i = 0; while (i < 500) { i = i + 1; } } * --> A\n";
+    Result<Grammar> g = parseGrammarString(text, "loops.lsys");
+    ASSERT_TRUE(g.ok());
+    DeriveOptions o;
+    o.steps = 1;
+    o.maxLoopsPerStep = 1'000'000;
+    Result<LString> r = derive(*g.value, o);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.diagnostics[0].message.find("the loop budget per step"), std::string::npos);
+    // Each step has its own budget: with 400 iterations a module, three steps all fit.
+    text = "StartEach: { k = 0; while (k < 600000) { k = k + 1; } }\naxiom: " +
+           std::string(1000, 'A') + "\nA : { i = 0; while (i < 400) { i = i + 1; } } * --> A\n";
+    g = parseGrammarString(text, "loops.lsys");
+    ASSERT_TRUE(g.ok());
+    o.steps = 3;
+    r = derive(*g.value, o);
+    EXPECT_TRUE(r.ok()) << r.diagnostics[0].message;
 }
 
 }  // namespace

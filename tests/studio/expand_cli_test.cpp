@@ -163,4 +163,20 @@ TEST_F(ExpandCli, IncludesOutsideTheGrammarsFolderNeedTheOption) {
     EXPECT_EQ(r.out, "FF\n");
 }
 
+TEST_F(ExpandCli, LoopBudgetIsPerStepAndNamesItsOption) {
+    // 1,000 modules each looping 9 million times: minutes before; the budget of the step (a
+    // million here) stops it after the first module.
+    const std::string file = write(
+        "loops.lsys", "axiom: " + std::string(1000, 'A') +
+                          "\nA : { i = 0; while (i < 9000000) { i = i + 1; } } * --> B\n");
+    const RunResult r = sylva({"expand", file, "-n", "1", "--max-loops", "1000000"});
+    EXPECT_EQ(r.exitCode, 1) << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_NE(r.err.find(file + ":2:1: error: step 1: loops in statements and expressions ran "
+                                "more than 1000000 times (the loop budget per step; sylva "
+                                "expand --max-loops raises it)"),
+              std::string::npos)
+        << r.err;
+}
+
 }  // namespace
