@@ -513,6 +513,7 @@ struct GrowthSequence::Impl {
     // topology and the bones' world transforms.
     size_t scratchStep = size_t(-1);
     turtle::Plant scratch;
+    turtle::Cage scratchCage;  // the interpolated plant's cage, its arrays kept across frames
     std::vector<DRigid> world;
     turtle::NormalWorkspace normalWork;
 
@@ -720,7 +721,8 @@ std::vector<lsys::Diagnostic> GrowthSequence::frame(size_t step, double fraction
     if (t.refinement) {
         // buildTubes' topology (axes, rings, caps, faces, uvs' u) depends only on the bones'
         // parents and orders and the options; the positions are all the frame needs of it.
-        const turtle::Cage cage = turtle::buildTubes(m.scratch, m.options.tubes);
+        turtle::Cage& cage = m.scratchCage;
+        turtle::buildTubes(m.scratch, m.options.tubes, cage);  // reuses the arrays
         const size_t refined = t.refinement->refinedVertexCount();
         tbb::parallel_for(tbb::blocked_range<size_t>(0, refined, 8192),
                           [&](const tbb::blocked_range<size_t>& r) {

@@ -50,13 +50,27 @@ struct Ring {
 }  // namespace
 
 Cage buildTubes(const Plant& plant, const TubeOptions& options) {
+    Cage cage;
+    buildTubes(plant, options, cage);
+    return cage;
+}
+
+void buildTubes(const Plant& plant, const TubeOptions& options, Cage& cage) {
     const Skeleton& sk = plant.skeleton;
     const size_t boneCount = sk.size();
     const int k = std::max(3, options.sides);
     const int s = std::max(1, options.segmentsPerBone);
     const float blendFraction = std::clamp(options.blendFraction, 0.0f, 1.0f);
-    Cage cage;
-    if (boneCount == 0) return cage;
+    // Emptied, not freed: a caller rebuilding the same topology frame after frame keeps the
+    // arrays' capacity and allocates nothing for them.
+    cage.positions.clear();
+    cage.uvs.clear();
+    cage.joints.clear();
+    cage.weights.clear();
+    cage.faceSize.clear();
+    cage.faceIndices.clear();
+    cage.faceMaterial.clear();
+    if (boneCount == 0) return;
 
     // The continuation of each bone: its first child of the same order.
     std::vector<int32_t> next(boneCount, -1);
@@ -272,7 +286,6 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options) {
             cage.faceMaterial.push_back(tipMaterial);
         }
     }
-    return cage;
 }
 
 std::vector<uint16_t> jointIndices(const Skeleton& skeleton) {

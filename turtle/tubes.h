@@ -67,6 +67,10 @@ struct TubeOptions {
 /// past kMaxJoint are bound through jointIndices.
 Cage buildTubes(const Plant& plant, const TubeOptions& options = {});
 
+/// The same into `cage`, whose arrays are emptied and refilled: rebuilt for a plant of the
+/// same topology (a growth frame), they keep their capacity and nothing is allocated for them.
+void buildTubes(const Plant& plant, const TubeOptions& options, Cage& cage);
+
 /// The largest bone index a vertex can name (Cage and SkinnedMesh joints are uint16, as glTF's
 /// JOINTS_0).
 constexpr size_t kMaxJoint = 65535;
