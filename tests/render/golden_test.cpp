@@ -1,16 +1,29 @@
 // Golden images: small renders of example grammars by the `sylva` program, compared with the
-// references in tests/render/golden/ by OpenImageIO's ImageBufAlgo::compare.
+// references in tests/render/golden/.
 //
 // The references were made by this renderer and looked at; the analytic tests in
 // render_test.cpp are the independent check of its numbers. These catch unintended changes in
 // what users see. A failing case writes the new render and a difference image (errors x4)
 // into the test's working directory and names them. After an intended change regenerate the
 // references with scripts/update-golden.sh, look at them, and commit them.
+//
+// The comparison is masked: the plant covers a few percent of a 128x128 image, so statistics
+// over the whole image let a colour shift of every plant pixel, or a missing branch, pass.
+// The mask is the plant's silhouette (the alpha of a second render of the same case without
+// the ground: same framing) and every pixel that changed at all, which takes in any shadow or
+// branch that moved. Over the mask: a pixel is over when a channel differs by more than 0.01
+// (2.5 steps of 8 bits); at most 1% of the mask may be over and the mean error at most 0.002.
+// Renders on one machine are deterministic (0 over); another CPU's Embree code path moves a
+// few edge pixels. GoldenPower shows the limits catch a removed branch and a 0.02 shift.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include "render/image.h"
 #include "tests/studio/process.h"
@@ -29,12 +42,48 @@ struct GoldenCase {
 /// gtest prints a case by its name.
 void PrintTo(const GoldenCase& c, std::ostream* os) { *os << c.name; }
 
-/// Thresholds on 8-bit display values in 0..1: the same machine reproduces references
-/// exactly; another CPU may take other Embree code paths (AVX2 vs AVX-512), which moves a few
-/// edge pixels.
-constexpr float kPixelLimit = 0.1f;     ///< a value differing by more counts its pixel as over
-constexpr double kMaxMeanError = 0.004; ///< mean absolute difference over all values
-constexpr double kMaxFractionOver = 0.01;  ///< at most 1% of the pixels over the limit
+/// Thresholds on 8-bit display values in 0..1, over the mask (see the file comment).
+constexpr float kPixelLimit = 0.01f;       ///< a value differing by more counts its pixel as over
+constexpr double kMaxMeanError = 0.002;    ///< mean absolute difference over the mask's values
+constexpr double kMaxFractionOver = 0.01;  ///< at most 1% of the mask's pixels over the limit
+
+/// The masked comparison of `got` and `want` (same size, RGBA), with `plant` the silhouette
+/// (alpha > 0 where the plant is).
+struct Masked {
+    size_t maskPixels = 0;  ///< pixels in the mask
+    size_t over = 0;        ///< of them, pixels with a channel differing by more than the limit
+    double meanError = 0;   ///< mean absolute difference over the mask's RGB values
+    double fractionOver() const { return maskPixels ? double(over) / double(maskPixels) : 0; }
+    bool passes() const { return meanError <= kMaxMeanError && fractionOver() <= kMaxFractionOver; }
+};
+
+Masked compareMasked(const Image& got, const Image& want, const Image& plant) {
+    Masked m;
+    double sum = 0;
+    const int nc = want.channelCount();
+    for (int y = 0; y < want.height; ++y)
+        for (int x = 0; x < want.width; ++x) {
+            const float* a = got.at(x, y);
+            const float* b = want.at(x, y);
+            float worst = 0;
+            for (int c = 0; c < std::min(nc, 4); ++c) worst = std::max(worst, std::abs(a[c] - b[c]));
+            if (plant.at(x, y)[3] <= 0 && worst == 0) continue;
+            ++m.maskPixels;
+            for (int c = 0; c < 3; ++c) sum += std::abs(a[c] - b[c]);
+            if (worst > kPixelLimit) ++m.over;
+        }
+    m.meanError = m.maskPixels ? sum / (3.0 * double(m.maskPixels)) : 0;
+    return m;
+}
+
+/// Renders `args` (after "render") into `out` at the golden settings; fails the test on error.
+void renderGolden(std::vector<std::string> args, const fs::path& out) {
+    args.insert(args.begin(), "render");
+    args.insert(args.end(), {"-o", out.string(), "--size", "128x128", "--spp", "4", "--threads",
+                             "2", "--quiet"});
+    const testing::RunResult r = testing::run(SYLVA_BIN, args);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+}
 
 const GoldenCase kCases[] = {
     {"fig1_24a", "abop/fig1_24a.lsys", {"-n", "4"}},
@@ -51,15 +100,16 @@ TEST_P(Golden, MatchesReference) {
     const fs::path outDir = fs::current_path() / "golden-out";
     fs::create_directories(outDir);
     const fs::path rendered = outDir / (std::string(c.name) + ".png");
+    const fs::path silhouette = outDir / (std::string(c.name) + ".plant.png");
     const fs::path reference = fs::path(SYLVA_SOURCE_DIR) / "tests/render/golden" /
                                (std::string(c.name) + ".png");
-    std::vector<std::string> args = {"render"};
+    std::vector<std::string> args;
     if (*c.grammar) args.push_back(std::string(SYLVA_EXAMPLES_DIR) + "/" + c.grammar);
-    args.insert(args.end(), {"-o", rendered.string(), "--size", "128x128", "--spp", "4",
-                             "--threads", "2", "--quiet"});
     args.insert(args.end(), c.options.begin(), c.options.end());
-    const testing::RunResult r = testing::run(SYLVA_BIN, args);
-    ASSERT_EQ(r.exitCode, 0) << r.err;
+    renderGolden(args, rendered);
+    args.push_back("--no-ground");
+    renderGolden(args, silhouette);
+    if (::testing::Test::HasFatalFailure()) return;
 
     if (std::getenv("SYLVA_UPDATE_GOLDEN")) {
         fs::copy_file(rendered, reference, fs::copy_options::overwrite_existing);
@@ -68,22 +118,82 @@ TEST_P(Golden, MatchesReference) {
     }
     lsys::Result<Image> got = readImage(rendered);
     ASSERT_TRUE(got.ok()) << got.diagnostics[0].message;
+    lsys::Result<Image> plant = readImage(silhouette);
+    ASSERT_TRUE(plant.ok()) << plant.diagnostics[0].message;
     lsys::Result<Image> want = readImage(reference);
     ASSERT_TRUE(want.ok()) << "no reference " << reference
                            << " (scripts/update-golden.sh makes it)";
-    lsys::Result<ImageComparison> cmp = compareImages(*got.value, *want.value, kPixelLimit);
-    ASSERT_TRUE(cmp.ok()) << cmp.diagnostics[0].message;
-    const bool pass =
-        cmp.value->meanError <= kMaxMeanError && cmp.value->fractionOver <= kMaxFractionOver;
-    if (!pass) {
+    ASSERT_EQ(got.value->width, want.value->width);
+    ASSERT_EQ(got.value->height, want.value->height);
+    ASSERT_EQ(got.value->channelCount(), want.value->channelCount());
+    const Masked m = compareMasked(*got.value, *want.value, *plant.value);
+    EXPECT_GT(m.maskPixels, 100u) << "the plant covers almost nothing: a broken silhouette";
+    if (!m.passes()) {
         const fs::path diff = outDir / (std::string(c.name) + ".diff.png");
         writeImage(diff, differenceImage(*got.value, *want.value, 4));
-        ADD_FAILURE() << c.name << ": mean error " << cmp.value->meanError << " (limit "
-                      << kMaxMeanError << "), " << cmp.value->pixelsOver << " pixels over "
-                      << kPixelLimit << " (" << 100 * cmp.value->fractionOver << "%, limit "
-                      << 100 * kMaxFractionOver << "%); rendered: " << rendered
+        ADD_FAILURE() << c.name << ": over the mask of " << m.maskPixels << " pixels, mean error "
+                      << m.meanError << " (limit " << kMaxMeanError << "), " << m.over
+                      << " pixels over " << kPixelLimit << " (" << 100 * m.fractionOver()
+                      << "%, limit " << 100 * kMaxFractionOver << "%); rendered: " << rendered
                       << ", difference: " << diff;
     }
+}
+
+/// The limits have power: a plant with one branch removed, and the same plant with every
+/// plant pixel shifted by 0.02, both fail against its render; the render itself passes.
+TEST(GoldenPower, ARemovedBranchAndAColorShiftFail) {
+    const fs::path outDir = fs::current_path() / "golden-out";
+    fs::create_directories(outDir);
+    auto grammar = [&](const std::string& name, const std::string& rule) {
+        const fs::path p = outDir / name;
+        std::ofstream(p) << "derivation length: 3\nangle increment: 25.7\naxiom: F\n" << rule
+                         << "\nendlsystem\n";
+        return p.string();
+    };
+    // ABOP Fig. 1.24a at 3 steps (125 segments).
+    const std::string full = grammar("full.lsys", "F --> F[+F]F[-F]F");
+    const fs::path ref = outDir / "power_ref.png", same = outDir / "power_same.png",
+                   plantPng = outDir / "power_plant.png", lesser = outDir / "power_cut.png";
+    renderGolden({full}, ref);
+    renderGolden({full}, same);
+    renderGolden({full, "--no-ground"}, plantPng);
+    // One branch removed: an L-system cannot drop a single branch, but an axiom can. The
+    // reference's string, written out as the axiom, with its first `[-F]` deleted.
+    const testing::RunResult expanded =
+        testing::run(SYLVA_BIN, {"expand", full});
+    ASSERT_EQ(expanded.exitCode, 0) << expanded.err;
+    std::string axiom = expanded.out.substr(0, expanded.out.find('\n'));
+    const size_t at = axiom.find("[-F]");
+    ASSERT_NE(at, std::string::npos);
+    axiom.erase(at, 4);
+    const fs::path cutPath = outDir / "cut_axiom.lsys";
+    std::ofstream(cutPath) << "angle increment: 25.7\naxiom: " << axiom << "\nendlsystem\n";
+    renderGolden({cutPath.string()}, lesser);
+    if (::testing::Test::HasFatalFailure()) return;
+
+    lsys::Result<Image> want = readImage(ref), again = readImage(same), plant = readImage(plantPng),
+                        removed = readImage(lesser);
+    ASSERT_TRUE(want.ok() && again.ok() && plant.ok() && removed.ok());
+    const Masked self = compareMasked(*again.value, *want.value, *plant.value);
+    EXPECT_TRUE(self.passes()) << self.meanError << " " << self.fractionOver();
+    EXPECT_EQ(self.over, 0u) << "renders on one machine are deterministic";
+
+    const Masked branch = compareMasked(*removed.value, *want.value, *plant.value);
+    EXPECT_FALSE(branch.passes()) << "a removed branch passed: mean " << branch.meanError
+                                  << ", over " << 100 * branch.fractionOver() << "%";
+    std::printf("removed branch: %zu of %zu mask pixels over (%.1f%%), mean error %.4f\n",
+                branch.over, branch.maskPixels, 100 * branch.fractionOver(), branch.meanError);
+
+    Image shifted = *want.value;
+    for (int y = 0; y < shifted.height; ++y)
+        for (int x = 0; x < shifted.width; ++x)
+            if (plant.value->at(x, y)[3] > 0)
+                for (int c = 0; c < 3; ++c) shifted.at(x, y)[c] += 0.02f;
+    const Masked shift = compareMasked(shifted, *want.value, *plant.value);
+    EXPECT_FALSE(shift.passes()) << "a 0.02 shift passed: mean " << shift.meanError << ", over "
+                                 << 100 * shift.fractionOver() << "%";
+    std::printf("0.02 shift: %zu of %zu mask pixels over (%.1f%%), mean error %.4f\n", shift.over,
+                shift.maskPixels, 100 * shift.fractionOver(), shift.meanError);
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, Golden, ::testing::ValuesIn(kCases),
