@@ -412,10 +412,22 @@ class ChunkRewriter {
             // Choose by weight with a draw of its own, keyed by the module's position.
             RandomStream r;
             r.key = RandomStream::makeKey(job_.seed ^ kChoiceSalt, job_.step, job_.phase, i);
+            // Weights whose sum overflows (1e308 and 1e308) are scaled by the largest first, a
+            // power of two so that equal weights stay exactly equal; sums that fit are used as
+            // they are, so every such grammar chooses as it always did.
+            double scale = 1;
+            if (std::isinf(total)) {
+                double largest = 0;
+                for (uint32_t c : candidates_)
+                    largest = std::max(largest, rules.productions[c].probability);
+                scale = std::ldexp(1.0, -std::ilogb(largest));
+                total = 0;
+                for (uint32_t c : candidates_) total += rules.productions[c].probability * scale;
+            }
             double u = r.uniform() * total;
             size_t pick = candidates_.size() - 1;
             for (size_t c = 0; c < candidates_.size(); ++c) {
-                u -= rules.productions[candidates_[c]].probability;
+                u -= rules.productions[candidates_[c]].probability * scale;
                 if (u < 0) {
                     pick = c;
                     break;

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "lsystem/limits.h"
@@ -51,6 +53,7 @@ struct Token {
     size_t pos = 0;  // index into Source::text
     std::string_view text;
     double number = 0;
+    bool outOfRange = false;  // a number literal larger than the largest double
 };
 
 class Lexer {
@@ -102,7 +105,14 @@ class Lexer {
                 }
             }
             double v = 0;
-            std::from_chars(s.data() + b, s.data() + e, v);
+            auto [end, ec] = std::from_chars(s.data() + b, s.data() + e, v);
+            (void)end;
+            if (ec == std::errc::result_out_of_range) {
+                // Too large is an error (no literal becomes infinity or 0); too small to be
+                // told from 0 is 0 or the nearest subnormal, as strtod reads it.
+                v = std::strtod(std::string(s, b, e - b).c_str(), nullptr);
+                tok_.outOfRange = std::isinf(v);
+            }
             tok_.kind = TokKind::Number;
             tok_.number = v;
             tok_.text = std::string_view(s).substr(b, e - b);
@@ -376,6 +386,12 @@ class CodeGen {
         switch (t.kind) {
             case TokKind::Number: {
                 Token n = lex_.next();
+                if (n.outOfRange) {
+                    error(n.pos, fmt::format("the number '{}' is too large (the largest is about "
+                                             "1.8e308)",
+                                             n.text));
+                    return;
+                }
                 emitConst(n.number, n.pos);
                 return;
             }

@@ -29,10 +29,34 @@ bool isIdentChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) ||
 struct Keyword {
     const char* text;  // canonical spelling; the first letter may be either case
     enum Id {
-        Lsystem, Seed, DerivationLength, Axiom, Ignore, Consider, Module, Define, Start,
-        StartEach, EndEach, End, Endlsystem, Ring, Decomposition, Homomorphism, MaximumDepth,
-        AngleIncrement, AngleFactor, InitialLineWidth, LineWidthIncrement, LineWidthScale, InitialColor,
-        ColorIncrement, InitialScale, ScaleMultiplier, TropismDirection, Elasticity
+        Lsystem,
+        Seed,
+        DerivationLength,
+        Axiom,
+        Ignore,
+        Consider,
+        Module,
+        Define,
+        Start,
+        StartEach,
+        EndEach,
+        End,
+        Endlsystem,
+        Ring,
+        Decomposition,
+        Homomorphism,
+        MaximumDepth,
+        AngleIncrement,
+        AngleFactor,
+        InitialLineWidth,
+        LineWidthIncrement,
+        LineWidthScale,
+        InitialColor,
+        ColorIncrement,
+        InitialScale,
+        ScaleMultiplier,
+        TropismDirection,
+        Elasticity
     } id;
     bool colon;  // followed by ':' and a value
 };
@@ -69,7 +93,7 @@ constexpr Keyword kKeywords[] = {
 };
 
 class Parser {
-public:
+  public:
     Parser() : sink_(&src_.files), compiler_(g_.program, sink_) {}
 
     Source& source() { return src_; }
@@ -90,7 +114,7 @@ public:
         return r;
     }
 
-private:
+  private:
     struct Stmt {
         size_t begin, end;  // [begin, end) of src_.text, trimmed
     };
@@ -161,8 +185,8 @@ private:
         bool lineArrow = false;
         for (size_t k = f; k + 1 < e; ++k)
             if (t[k] == '-' && t[k + 1] == '>') lineArrow = true;
-        bool startsWithArrow = t[f] == '-' && f + 1 < e && (t[f + 1] == '>' || t[f + 1] == '-') &&
-                               lineArrow;
+        bool startsWithArrow =
+            t[f] == '-' && f + 1 < e && (t[f + 1] == '>' || t[f + 1] == '-') && lineArrow;
         if (!hasArrow && startsWithArrow) return true;
         if (f == b) return false;  // not indented
         if (isKeywordStatement(f)) return false;
@@ -272,12 +296,10 @@ private:
                 if (i + m.size() <= e && t.compare(i, m.size(), m) == 0) return m.size();
             return 0;
         }
-        if (c == '?' && i + 1 < e && std::strchr("PHLUE", t[i + 1]) != nullptr &&
-            t[i + 1] != '\0')
+        if (c == '?' && i + 1 < e && std::strchr("PHLUE", t[i + 1]) != nullptr && t[i + 1] != '\0')
             return 2;
         if (c == '~' && i + 1 < e && isIdentChar(t[i + 1])) return 2;
-        if (static_cast<unsigned char>(c) <= ' ' || static_cast<unsigned char>(c) >= 127)
-            return 0;
+        if (static_cast<unsigned char>(c) <= ' ' || static_cast<unsigned char>(c) >= 127) return 0;
         if (std::strchr("():<>*", c) != nullptr) return 0;
         return 1;
     }
@@ -383,8 +405,10 @@ private:
                 }
                 size_t ab = i + 1, ae = close;
                 trim(ab, ae);
-                if (ab < ae) args = splitArgs(i + 1, close);
-                else error(i, "empty parameter list");
+                if (ab < ae)
+                    args = splitArgs(i + 1, close);
+                else
+                    error(i, "empty parameter list");
                 i = close + 1;
             }
             uint32_t id = symbolId(name);
@@ -450,9 +474,12 @@ private:
             }
             size_t len = symbolLength(i, e);
             if (len == 0) {
-                if (t[i] == ')') error(i, "unmatched ')'");
-                else if (t[i] == '(') error(i, "parameters without a module");
-                else error(i, fmt::format("'{}' is not a module symbol", t[i]));
+                if (t[i] == ')')
+                    error(i, "unmatched ')'");
+                else if (t[i] == '(')
+                    error(i, "parameters without a module");
+                else
+                    error(i, fmt::format("'{}' is not a module symbol", t[i]));
                 return false;
             }
             std::string name(view(i, i + len));
@@ -492,8 +519,9 @@ private:
             }
             p.sym = symbolId(name);
             if ((p.sym == kSymPush || p.sym == kSymPop) && context) {
-                error(at, "brackets in a context (tree-structured context) are not supported "
-                          "yet");
+                error(at,
+                      "brackets in a context (tree-structured context) are not supported "
+                      "yet");
                 return false;
             }
             out.push_back(p);
@@ -532,8 +560,9 @@ private:
 
     void statement(const Stmt& s) {
         if (section_ == Section::Done) {
-            error(s.begin, "statement after 'endlsystem' (several L-systems in one file, "
-                           "sub-L-systems, are not supported yet)");
+            error(s.begin,
+                  "statement after 'endlsystem' (several L-systems in one file, "
+                  "sub-L-systems, are not supported yet)");
             section_ = Section::Done;
             return;
         }
@@ -551,19 +580,33 @@ private:
         trim(v, ve);
         double value = 0;
         switch (k->id) {
-            case Keyword::Lsystem: g_.label = std::string(view(v, ve)); break;
+            case Keyword::Lsystem:
+                g_.label = std::string(view(v, ve));
+                break;
             case Keyword::Seed:
                 if (constant(v, ve, value, "the seed")) {
+                    // 2^64 is exactly representable; every whole double below it converts.
+                    if (!(value >= 0 && value < 18446744073709551616.0) ||
+                        value != std::floor(value)) {
+                        error(v, fmt::format("the seed must be a whole number from 0 to "
+                                             "18446744073709549568 (the largest whole number "
+                                             "below 2^64 that a double holds), found '{}'",
+                                             view(v, ve)));
+                        break;
+                    }
                     if (section_ == Section::Homomorphism)
-                        g_.homomorphism.seed = seedFromNumber(value);
+                        g_.homomorphism.seed = static_cast<uint64_t>(value);
                     else
-                        g_.seed = seedFromNumber(value);
+                        g_.seed = static_cast<uint64_t>(value);
                 }
                 break;
             case Keyword::DerivationLength:
                 if (constant(v, ve, value, "the derivation length")) {
                     if (value < 0 || value != std::floor(value) || value > 1e9)
-                        error(v, "the derivation length must be a whole number, 0 or more");
+                        error(v,
+                              fmt::format("the derivation length must be a whole number from 0 to "
+                                          "1000000000, found '{}'",
+                                          view(v, ve)));
                     else
                         g_.derivationLength = static_cast<int>(value);
                 }
@@ -601,21 +644,32 @@ private:
                     if (b < i) g_.declaredModules.emplace_back(view(b, i));
                 }
                 declaredSorted_ = g_.declaredModules;
-                std::sort(declaredSorted_.begin(), declaredSorted_.end(),
-                          [](const std::string& a, const std::string& b) {
-                              return a.size() > b.size();
-                          });
+                std::sort(
+                    declaredSorted_.begin(), declaredSorted_.end(),
+                    [](const std::string& a, const std::string& b) { return a.size() > b.size(); });
                 break;
             }
             case Keyword::Define:
                 error(s.begin, "arrays (define: { array ... }) are not supported yet");
                 break;
-            case Keyword::Start: controlBlock(v, ve, g_.start, "Start"); break;
-            case Keyword::StartEach: controlBlock(v, ve, g_.startEach, "StartEach"); break;
-            case Keyword::EndEach: controlBlock(v, ve, g_.endEach, "EndEach"); break;
-            case Keyword::End: controlBlock(v, ve, g_.end, "End"); break;
-            case Keyword::Endlsystem: section_ = Section::Done; break;
-            case Keyword::Ring: g_.ring = true; break;
+            case Keyword::Start:
+                controlBlock(v, ve, g_.start, "Start");
+                break;
+            case Keyword::StartEach:
+                controlBlock(v, ve, g_.startEach, "StartEach");
+                break;
+            case Keyword::EndEach:
+                controlBlock(v, ve, g_.endEach, "EndEach");
+                break;
+            case Keyword::End:
+                controlBlock(v, ve, g_.end, "End");
+                break;
+            case Keyword::Endlsystem:
+                section_ = Section::Done;
+                break;
+            case Keyword::Ring:
+                g_.ring = true;
+                break;
             case Keyword::Decomposition:
                 if (section_ == Section::Homomorphism)
                     error(s.begin, "decomposition must come before homomorphism");
@@ -634,18 +688,24 @@ private:
                 }
                 if (constant(v, ve, value, "the maximum depth")) {
                     if (value < 1 || value != std::floor(value) || value > 10000)
-                        error(v, "the maximum depth must be a whole number, 1 or more");
+                        error(v, fmt::format("the maximum depth must be a whole number from 1 to "
+                                             "10000, found '{}'",
+                                             view(v, ve)));
                     else
                         currentRules().maxDepth = static_cast<uint32_t>(value);
                 }
                 break;
-            case Keyword::AngleIncrement: turtleValue(v, ve, g_.turtle.angleIncrement); break;
+            case Keyword::AngleIncrement:
+                turtleValue(v, ve, g_.turtle.angleIncrement);
+                break;
             case Keyword::AngleFactor: {
                 std::optional<double> f;
                 turtleValue(v, ve, f);
                 if (f) {
-                    if (*f == 0) error(v, "the angle factor must not be 0");
-                    else g_.turtle.angleIncrement = 360.0 / *f;
+                    if (*f == 0)
+                        error(v, "the angle factor must not be 0");
+                    else
+                        g_.turtle.angleIncrement = 360.0 / *f;
                 }
                 break;
             }
@@ -668,9 +728,15 @@ private:
             case Keyword::ColorIncrement:
                 turtleValue(v, firstWord(v, ve), g_.turtle.colorIncrement);
                 break;
-            case Keyword::InitialScale: turtleValue(v, ve, g_.turtle.initialScale); break;
-            case Keyword::ScaleMultiplier: turtleValue(v, ve, g_.turtle.scaleMultiplier); break;
-            case Keyword::Elasticity: turtleValue(v, ve, g_.turtle.elasticity); break;
+            case Keyword::InitialScale:
+                turtleValue(v, ve, g_.turtle.initialScale);
+                break;
+            case Keyword::ScaleMultiplier:
+                turtleValue(v, ve, g_.turtle.scaleMultiplier);
+                break;
+            case Keyword::Elasticity:
+                turtleValue(v, ve, g_.turtle.elasticity);
+                break;
             case Keyword::TropismDirection: {
                 auto parts = splitArgs(v, ve);
                 if (parts.size() != 3) {
@@ -768,8 +834,8 @@ private:
         }
         size_t limit = std::max<size_t>(2, head.size() / 3);
         if (wordy && best != nullptr && bestDist <= limit && head.size() >= 3) {
-            error(s.begin, fmt::format("unknown statement '{}'; did you mean '{}'?", head,
-                                       best->text));
+            error(s.begin,
+                  fmt::format("unknown statement '{}'; did you mean '{}'?", head, best->text));
             return;
         }
         if (wordy && head.size() > 1 && head.find(' ') != std::string::npos) {
@@ -819,12 +885,14 @@ private:
                 if (t[i] == '(') ++par;
                 if (t[i] == ')') --par;
                 if (par != 0) continue;
-                if (t[i] == '<' && lt == std::string::npos && gt == std::string::npos) lt = i;
+                if (t[i] == '<' && lt == std::string::npos && gt == std::string::npos)
+                    lt = i;
                 else if (t[i] == '<') {
                     error(i, "a second '<' in the predecessor");
                     ok = false;
                 }
-                if (t[i] == '>' && gt == std::string::npos) gt = i;
+                if (t[i] == '>' && gt == std::string::npos)
+                    gt = i;
                 else if (t[i] == '>') {
                     error(i, "a second '>' in the predecessor");
                     ok = false;
@@ -926,8 +994,10 @@ private:
         trim(cb, cend);
         if (cb < cend && !(cend == cb + 1 && t[cb] == '*')) {
             Compiled c = compiler_.expression(span(cb, cend), scope);
-            if (!c.code.present()) ok = false;
-            else if (!(c.constant && c.value != 0)) p.cond = c.code;  // `1` is always true
+            if (!c.code.present())
+                ok = false;
+            else if (!(c.constant && c.value != 0))
+                p.cond = c.code;  // `1` is always true
             if (c.constant && c.value == 0) p.cond = c.code;
         }
         if (ce < e) {
@@ -977,8 +1047,10 @@ private:
 
     void finish() {
         if (!axiomSeen_ && !sink_.failed()) {
-            if (src_.files.empty()) sink_.errorInFile("<grammar>", "the grammar has no axiom");
-            else sink_.errorInFile(src_.files[0].path, "the grammar has no axiom: statement");
+            if (src_.files.empty())
+                sink_.errorInFile("<grammar>", "the grammar has no axiom");
+            else
+                sink_.errorInFile(src_.files[0].path, "the grammar has no axiom: statement");
         }
         size_t n = g_.symbols.size();
         g_.contextSkip.assign(n, contextMode_ == 2 ? 1 : 0);
@@ -1007,8 +1079,7 @@ private:
 
 }  // namespace
 
-Result<Grammar> parseGrammarFile(const std::filesystem::path& path,
-                                 const ParseOptions& options) {
+Result<Grammar> parseGrammarFile(const std::filesystem::path& path, const ParseOptions& options) {
     Parser p;
     preprocessFile(path, p.source(), p.sink(), options.includesAnywhere);
     if (p.source().files.empty()) {

@@ -172,7 +172,8 @@ void addExpandCommand(CLI::App& app, std::function<int()>& run) {
     cmd->add_option("file", o->file, "Grammar file (.lsys, cpfg syntax)")->required();
     cmd->add_option("-n,--steps", o->steps, "Derivation steps (overrides 'derivation length')")
         ->check(CLI::Range(0, 1000000000));
-    cmd->add_option("--seed", o->seed, "Random seed (overrides the grammar's 'seed:')");
+    cmd->add_option("--seed", o->seed, "Random seed (overrides the grammar's 'seed:')")
+        ->check(checkSeedOption);
     cmd->add_option("--format", o->format, "Output format")
         ->check(CLI::IsMember({"text", "json"}));
     cmd->add_flag("--interpreted", o->interpreted,

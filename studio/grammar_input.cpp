@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 
@@ -16,6 +18,19 @@ void printDiagnostics(const std::vector<lsys::Diagnostic>& diagnostics) {
 
 void printError(const std::string& where, const std::string& message) {
     std::fputs(fmt::format("{}: error: {}\n", where, message).c_str(), stderr);
+}
+
+std::string checkSeedOption(const std::string& text) {
+    uint64_t v = 0;
+    const char* end = text.data() + text.size();
+    auto [stop, ec] = std::from_chars(text.data(), end, v);
+    bool digits = !text.empty() && std::all_of(text.begin(), text.end(),
+                                               [](char c) { return c >= '0' && c <= '9'; });
+    if (digits && ec == std::errc() && stop == end) return {};
+    return fmt::format(
+        "the seed must be a whole number from 0 to 18446744073709551615, found "
+        "'{}'",
+        text);
 }
 
 namespace {

@@ -17,6 +17,11 @@ void printDiagnostics(const std::vector<lsys::Diagnostic>& diagnostics);
 /// Prints `where: error: message` to standard error.
 void printError(const std::string& where, const std::string& message);
 
+/// Checks a --seed value before CLI11 converts it (a CLI11 validator): a whole number from 0
+/// to 18446744073709551615 in decimal digits only, so that `-1` and values past 2^64 - 1 are
+/// refused instead of wrapping. Returns the error message, empty when the value is good.
+std::string checkSeedOption(const std::string& text);
+
 /// Parses the grammar file; on failure prints every error and a count, and returns nothing
 /// (the caller exits with kExitInput). A name that is not a regular file is refused with
 /// what it is (a directory, a device, a FIFO) before anything is read.

@@ -124,7 +124,8 @@ void addMeshCommand(CLI::App& app, std::function<int()>& run) {
         ->required();
     cmd->add_option("-n,--steps", o->steps, "Derivation steps (overrides 'derivation length')")
         ->check(CLI::Range(0, 1000000000));
-    cmd->add_option("--seed", o->seed, "Random seed (overrides the grammar's 'seed:')");
+    cmd->add_option("--seed", o->seed, "Random seed (overrides the grammar's 'seed:')")
+        ->check(checkSeedOption);
     cmd->add_option("--subdiv", o->subdiv, "Catmull-Clark subdivision level of the tubes")
         ->check(CLI::Range(0, turtle::kMaxSubdivisionLevel));
     cmd->add_option("--sides", o->sides, "Vertices around each tube ring")

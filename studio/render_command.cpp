@@ -357,7 +357,8 @@ void addRenderCommand(CLI::App& app, std::function<int()>& run) {
                     "Image file: .png, .jpg, .tif or .exr (overrides the scene's output)");
     cmd->add_option("-n,--steps", o->steps, "Derivation steps (overrides 'derivation length')")
         ->check(CLI::Range(0, 1000000000));
-    cmd->add_option("--seed", o->seed, "Random seed of the grammar (overrides its 'seed:')");
+    cmd->add_option("--seed", o->seed, "Random seed of the grammar (overrides its 'seed:')")
+        ->check(checkSeedOption);
     cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT (default 1280x720)");
     cmd->add_option("--spp", o->spp, "Samples per pixel (default 16)")->check(CLI::Range(1, 65536));
     cmd->add_option("--camera", o->camera,

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -418,6 +419,63 @@ TEST(LoopBudget, ControlBlocksShareTheStepsBudget) {
     o.steps = 3;
     r = derive(*g.value, o);
     EXPECT_TRUE(r.ok()) << r.diagnostics[0].message;
+}
+
+// ---- numbers are never taken silently ------------------------------------------------------
+
+TEST(Numbers, LiteralsTooLargeForADoubleAreErrors) {
+    // "axiom: A(" is 9 characters: the literal starts at column 10.
+    expectOneError("axiom: A(1e999)\n", 1, 10, "the number '1e999' is too large");
+    // "derivation length: " is 19 characters.
+    expectOneError("derivation length: 1e999\naxiom: F\n", 1, 20,
+                   "the number '1e999' is too large");
+    expectOneError("axiom: F\nF --> F(2 * 1e400)\n", 2, 13, "the number '1e400' is too large");
+    // The largest double itself is a number; one too small to tell from 0 reads as 0.
+    Result<Grammar> r = parseGrammarString("axiom: A(1.7976931348623157e308)B(1e-400)\n", "n");
+    ASSERT_TRUE(r.ok()) << r.diagnostics[0].message;
+    EXPECT_EQ(r.value->axiom.params[0], 1.7976931348623157e308);
+    EXPECT_EQ(r.value->axiom.params[1], 0.0);
+}
+
+TEST(Numbers, SeedsOutsideTheRangeOfA64BitCountAreErrors) {
+    // "seed: " is 6 characters: the value starts at column 7.
+    for (const char* bad : {"0/0", "1/0", "-1", "1e30", "0.5", "18446744073709551616"})
+        expectOneError(std::string("seed: ") + bad + "\naxiom: F\n", 1, 7,
+                       std::string("the seed must be a whole number from 0 to "
+                                   "18446744073709549568") +
+                           " (the largest whole number below 2^64 that a double holds), found '" +
+                           bad + "'");
+    Result<Grammar> r = parseGrammarString("seed: 18446744073709549568\naxiom: F\n", "n");
+    ASSERT_TRUE(r.ok()) << r.diagnostics[0].message;
+    EXPECT_EQ(*r.value->seed, 18446744073709549568ull);
+}
+
+TEST(Numbers, RangesInMessagesAreTheRealOnes) {
+    expectOneError("derivation length: 2e9\naxiom: F\n", 1, 20,
+                   "the derivation length must be a whole number from 0 to 1000000000, found "
+                   "'2e9'");
+    expectOneError("axiom: F\ndecomposition\nmaximum depth: 65536\n", 3, 16,
+                   "the maximum depth must be a whole number from 1 to 10000, found '65536'");
+}
+
+std::string stochastic(const std::string& w1, const std::string& w2) {
+    return deriveText("seed: 7\naxiom: " + std::string(1000, 'A') + "\nA --> B : " + w1 +
+                          "\nA --> C : " + w2 + "\n",
+                      1);
+}
+
+TEST(Numbers, StochasticWeightsWhoseSumOverflowsStillChoose) {
+    // 1e308 + 1e308 overflows; equal weights must choose as weights 1 and 1 do, module by
+    // module (a weight scaled by a power of two keeps every comparison the same).
+    std::string huge = stochastic("1e308", "1e308");
+    EXPECT_EQ(huge, stochastic("1", "1"));
+    // And about half each: 1000 fair draws have a standard deviation of 16, so 400..600 is
+    // six of them.
+    size_t bs = std::count(huge.begin(), huge.end(), 'B');
+    EXPECT_GT(bs, 400u);
+    EXPECT_LT(bs, 600u);
+    // Unequal huge weights choose as the same ratio of small ones does (1.5 : 1.7).
+    EXPECT_EQ(stochastic("1.5e308", "1.7e308"), stochastic("1.5", "1.7"));
 }
 
 }  // namespace

@@ -179,4 +179,19 @@ TEST_F(ExpandCli, LoopBudgetIsPerStepAndNamesItsOption) {
         << r.err;
 }
 
+TEST_F(ExpandCli, SeedsThatDoNotFitIn64BitsAreRefused) {
+    const std::string file = write("s.lsys", "axiom: F\n");
+    for (const char* bad : {"-1", "99999999999999999999", "18446744073709551616", "1e3", ""}) {
+        const RunResult r = sylva({"expand", file, "--seed", bad});
+        EXPECT_EQ(r.exitCode, 2) << bad << ": " << r.err;
+        EXPECT_EQ(r.out, "");
+        EXPECT_NE(r.err.find("the seed must be a whole number from 0 to 18446744073709551615"),
+                  std::string::npos)
+            << bad << ": " << r.err;
+    }
+    const RunResult r = sylva({"expand", file, "--seed", "18446744073709551615"});
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(r.out, "F\n");
+}
+
 }  // namespace
