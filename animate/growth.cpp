@@ -357,6 +357,7 @@ struct StepTopology {
     std::optional<turtle::Refinement> refinement;
     turtle::SkinnedMesh mesh;  // plant k+1's built mesh: refined tubes, then organs
     size_t tubeVertices = 0;
+    size_t tubeTriangles = 0;  // the first organ triangle of `mesh`
     size_t cageVertices = 0;
     std::vector<uint32_t> organVertexStart;  // per organ, into the organ part of the mesh
     size_t dyingVertices = 0;                // first vertex of the dying organs (fade on)
@@ -607,6 +608,9 @@ void GrowthSequence::release(size_t step) {
 const turtle::SkinnedMesh& GrowthSequence::stepMesh(size_t step) const {
     return impl_->topology[step]->mesh;
 }
+size_t GrowthSequence::organTriangleStart(size_t step) const {
+    return impl_->topology[step]->tubeTriangles;
+}
 size_t GrowthSequence::vertexCount(size_t step) const {
     return impl_->topology[step]->mesh.vertexCount();
 }
@@ -643,6 +647,7 @@ std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
         t->refinement = std::move(*r.value);
     }
     t->tubeVertices = t->mesh.vertexCount();
+    t->tubeTriangles = t->mesh.triangleCount();
     const turtle::SkinnedMesh organs = turtle::buildOrgans(plant, m.options.organs);
     t->organVertexStart = organVertexStart(plant, m.options.organs);
     if (t->organVertexStart.back() != organs.vertexCount())

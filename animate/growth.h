@@ -139,6 +139,9 @@ class GrowthSequence {
     /// dying organs of step k (fadeDyingOrgans), whose indices, uvs, influences and materials
     /// every frame of the step shares.
     const turtle::SkinnedMesh& stepMesh(size_t step) const;
+    /// Step k's first organ triangle in stepMesh(k) (prepared): tubes before it, organs from
+    /// it on, as render::Scene::addPlant takes them.
+    size_t organTriangleStart(size_t step) const;
     /// Vertices of step k's frames (prepared).
     size_t vertexCount(size_t step) const;
     /// Vertices of plant k+1's built mesh (prepared): the frame's first vertices; the rest,
