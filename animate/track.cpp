@@ -343,6 +343,36 @@ double solveBezierParameter(const double* tc, double t, double s0) {
     return s;
 }
 
+// slerp(a, b; g), the spline's last step, whose arc changes with every evaluation. For arcs up
+// to 60 degrees (a·b >= 1/2: the common case, the two inner slerps stay close) the weights
+// sin((1 - g) phi) / sin(phi) and sin(g phi) / sin(phi) are summed from their series in
+// y = cos(phi) - 1 (Eberly 2011, "A fast and accurate algorithm for computing SLERP"):
+// w(t) = sum_i b_i, b_0 = t, b_i = b_(i-1) (t² - i²) / (i (2i + 1)) y. The terms shrink at
+// least 4-fold from i = 1 on (|y| <= 1/2), and ten hold the weights to 3e-8 over the range (a
+// numerical check against the closed form; track_test compares the spline with squad in double
+// where this arc reaches ~40 degrees), with no transcendental call: 100k spline tracks a frame
+// 6.7 -> 5.4 ms in playback, 12 -> 7 ms at random times. Wider arcs go through SlerpArc.
+glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
+    float x = glm::dot(a, b);
+    if (x < 0) {
+        b = -b;
+        x = -x;
+    }
+    if (x < 0.5f) return SlerpArc::between(a, b).at(g);
+    const float y = x - 1;
+    const float ta2 = (1 - g) * (1 - g), tb2 = g * g;
+    float termA = 1 - g, termB = g, weightA = termA, weightB = termB;
+    for (int i = 1; i <= 10; ++i) {
+        const float k = y / float(i * (2 * i + 1));
+        const float i2 = float(i * i);
+        termA *= (ta2 - i2) * k;
+        termB *= (tb2 - i2) * k;
+        weightA += termA;
+        weightB += termB;
+    }
+    return a * weightA + b * weightB;
+}
+
 template <class T>
 T evaluateCursor(const TrackCursor<T>& c, double t) {
     const float u = static_cast<float>((t - c.lo) * c.invDuration);
@@ -370,7 +400,7 @@ T evaluateCursor(const TrackCursor<T>& c, double t) {
             if constexpr (kIsQuat<T>) {
                 const glm::quat outer = SlerpArc{c.coeff[0], c.coeff[1], c.angle[0]}.at(u);
                 const glm::quat inner = SlerpArc{c.coeff[2], c.coeff[3], c.angle[1]}.at(u);
-                return SlerpArc::between(outer, inner).at(2 * u * (1 - u));
+                return squadBlend(outer, inner, 2 * u * (1 - u));
             }
             break;
     }

@@ -12,7 +12,8 @@
 //    angular velocity is continuous across keys and across a loop's seam: one-sided
 //    second-order differences with h = 1e-3 s agree to 1e-3 rad/s, for speeds of 1-5 rad/s
 //    (measured: at most 5e-4, the differences' O(h²) error; Shoemake's uniform-parameter
-//    squad misses by 0.01-0.7 rad/s on the same keys);
+//    squad misses by 0.01-0.7 rad/s on the same keys); and it equals the squad formula
+//    evaluated independently in double (1e-6 rad);
 //  - the coherent cursor equals the binary search bit for bit on monotone, random and
 //    backward time sequences, for every interpolation and both extrapolations;
 //  - bad tracks and clips give diagnostics and evaluate without crashing;
@@ -263,6 +264,53 @@ TEST(TrackSpline, PassesThroughKeysWithContinuousAngularVelocity) {
             EXPECT_LT(glm::length(right - expected), 1e-3) << "trial " << trial << " key " << i;
         }
     }
+}
+
+// The spline of `track` against the squad formula evaluated here in double; returns the
+// largest angle between the two (radians) over five points of every inner segment.
+double squadFormulaError(const QuatTrack& track) {
+    std::vector<glm::dquat> q;
+    for (const glm::quat& v : track.value) q.push_back(glm::normalize(glm::dquat(v)));
+    const std::vector<double>& t = track.time;
+    const auto logTo = [&](size_t i, size_t j) { return quatLog(glm::conjugate(q[i]) * q[j]); };
+    const auto tangent = [&](size_t i) {
+        return (logTo(i, i + 1) - logTo(i, i - 1)) / (t[i + 1] - t[i - 1]);
+    };
+    double worst = 0;
+    for (size_t i = 1; i + 2 < track.size(); ++i) {
+        const glm::dvec3 wi = tangent(i), wj = tangent(i + 1);
+        const glm::dquat a = q[i] * quatExp(((t[i + 1] - t[i]) * wi - logTo(i, i + 1)) * 0.5);
+        const glm::dquat b = q[i + 1] * quatExp(-((t[i + 1] - t[i]) * wj + logTo(i + 1, i)) * 0.5);
+        for (double u : {0.1, 0.25, 0.5, 0.7, 0.95}) {
+            const glm::dquat expected = slerpShortest(slerpShortest(q[i], q[i + 1], u),
+                                                      slerpShortest(a, b, u), 2 * u * (1 - u));
+            const glm::quat got = evaluate(track, t[i] + u * (t[i + 1] - t[i]));
+            worst = std::max(worst, angleBetween(glm::dquat(got), expected));
+            EXPECT_NEAR(glm::length(got), 1, 1e-6);
+        }
+    }
+    return worst;
+}
+
+TEST(TrackSpline, EqualsTheSquadFormula) {
+    // S(u) = slerp(slerp(q_i, q_i+1; u), slerp(a_i, b_i+1; u); 2u(1 - u)) with, for key i,
+    // w_i = (L+ - L-) / (t_i+1 - t_i-1), a_i = q_i exp((h_i w_i - L+) / 2),
+    // b_i = q_i exp(-(h_i-1 w_i + L-) / 2), L+- the quaternion logs to the neighbours, evaluated
+    // in double with the double slerp (not the float arcs and the series the track uses):
+    // 1e-6 rad. On random keys, and on keys that turn back and forth by 2.8 rad, where the last
+    // slerp's arc reaches ~40 degrees.
+    std::mt19937_64 rng(87);
+    EXPECT_LT(squadFormulaError(randomQuatTrack(rng, Interpolation::Spline, 5)), 1e-6);
+    QuatTrack zigzag = makeQuatTrack(Interpolation::Spline);
+    const glm::vec3 x(1, 0, 0), y(0, 1, 0);
+    zigzag.add(0, glm::quat(1, 0, 0, 0));
+    zigzag.add(0.5, glm::angleAxis(2.8f, x));
+    zigzag.add(1.7, glm::angleAxis(0.3f, y));
+    zigzag.add(2.0, glm::angleAxis(2.8f, glm::normalize(x + y)));
+    zigzag.add(3.1, glm::angleAxis(-0.2f, x));
+    zigzag.add(3.5, glm::angleAxis(2.5f, y));
+    prepare(zigzag);
+    EXPECT_LT(squadFormulaError(zigzag), 1e-6);
 }
 
 TEST(TrackSpline, UnpreparedEqualsPrepared) {
