@@ -9,6 +9,9 @@ namespace {
 
 constexpr float kPi = 3.14159265358979f;
 const glm::vec3 kBoneAxis(0, 1, 0);
+// FABRIK starts from arcFirstPass's curve when the tip starts farther than this fraction of the
+// chain's reach from the target.
+constexpr float kArcStart = 0.1f;
 
 // q / |q| with one division (GLM divides each component).
 inline glm::quat unitQuat(glm::quat q) {
@@ -497,6 +500,108 @@ void stepFabrikPoints(Chain& c, glm::vec3 firstAxis) {
     }
 }
 
+// cos and sin of x for |x| <= 2 pi + 0.1, without a library call: the Taylor series of x / 4
+// (to x^11 / 11!, within 5e-7 at pi / 2) and the double-angle formulas twice.
+glm::vec2 cosSin(float x) {
+    const float h = 0.25f * x, h2 = h * h;
+    float co =
+        1 + h2 * (-1 / 2.0f +
+                  h2 * (1 / 24.0f + h2 * (-1 / 720.0f + h2 * (1 / 40320.0f - h2 / 3628800.0f))));
+    float si =
+        h *
+        (1 + h2 * (-1 / 6.0f + h2 * (1 / 120.0f + h2 * (-1 / 5040.0f +
+                                                        h2 * (1 / 362880.0f - h2 / 39916800.0f)))));
+    for (int i = 0; i < 2; ++i) {
+        const float c2 = co * co - si * si;
+        si = 2 * si * co;
+        co = c2;
+    }
+    return {co, si};
+}
+
+// FABRIK's first pass on a target that asks for a large change, in closed form: the points put
+// on a planar curve from the base to the target whose turn at joint k is B m_k (m_k the
+// mobility of bone k: stiff bones bend less), in the plane of the chord and the first bone's
+// rest direction, the first bone leaning from the chord toward that rest direction. For equal
+// mobilities the curve is a circular arc through the base and the target. B solves
+// |sum_k l_k e^{-i B C_k}| = |target - base| (C_k = m_1 + ... + m_k, safeguarded Newton on the
+// squared length, B at most 2 pi / C_{n-1}: the curve closes on itself at most once). From the
+// straight rest chain FABRIK spreads the bending over the chain slowly (error ratio about 0.88
+// an iteration on a 20-bone chain reaching for 90% of its length, 35 iterations to 1e-3); the
+// curve starts it with the bending spread, the point passes then apply the cones. False (the
+// points left alone) when the target is at the base or the chain has fewer than two bones.
+bool arcFirstPass(Chain& c, glm::vec3 firstAxis) {
+    IkWorkspace& w = c.w;
+    const size_t n = c.active;
+    if (n < 2) return false;
+    const glm::vec3 chord = c.target - w.position[0];
+    const float d = glm::length(chord);
+    float reach = 0, turnSum = 0;
+    for (size_t k = 0; k < n; ++k) {
+        reach += w.length[k];
+        if (k > 0 && w.length[k] > 0) turnSum += w.mobility[k];
+    }
+    if (!(d > 1e-6f * reach) || !(turnSum > 0)) return false;
+    const glm::vec3 along = chord / d;
+    glm::vec3 side = firstAxis - glm::dot(firstAxis, along) * along;
+    float sideLength = glm::length(side);
+    if (!(sideLength > 1e-4f)) {  // rest direction along the chord: any normal serves
+        side =
+            glm::cross(along, std::abs(along.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0));
+        sideLength = glm::length(side);
+    }
+    side /= sideLength;
+    // The curve's direction angles, bone k at -B C_k (turning away from `side`); C_k in
+    // scratch[k].x, cos and sin of B C_k in scratch[k].y, .z.
+    glm::vec3* turn = w.scratch.data();
+    float cumulative = 0;
+    for (size_t k = 0; k < n; ++k) {
+        if (k > 0 && w.length[k] > 0) cumulative += w.mobility[k];
+        turn[k].x = cumulative;
+    }
+    // |T(B)|^2 - d^2 and its derivative, T(B) = sum_k l_k (cos B C_k, -sin B C_k).
+    glm::vec2 tip(0);
+    auto evaluate = [&](float b, float& derivative) {
+        glm::vec2 t(0), dt(0);
+        for (size_t k = 0; k < n; ++k) {
+            const glm::vec2 cs = cosSin(b * turn[k].x);
+            turn[k].y = cs.x;
+            turn[k].z = cs.y;
+            t += w.length[k] * glm::vec2(cs.x, -cs.y);
+            dt += (w.length[k] * turn[k].x) * glm::vec2(-cs.y, -cs.x);
+        }
+        tip = t;
+        derivative = 2 * glm::dot(t, dt);
+        return glm::dot(t, t) - d * d;
+    };
+    // The circular arc's answer as the start: |T| / reach = sin(x) / x, x half the total turn,
+    // inverted near x = 0 as x = sqrt(6 (1 - r)).
+    const float ratio = std::min(d / reach, 1.0f);
+    const float upper = 2 * kPi / turnSum;
+    float lo = 0, hi = upper;
+    float b = std::clamp(2 * std::sqrt(6 * (1 - ratio)) / turnSum, 0.0f, upper);
+    for (int i = 0; i < 16; ++i) {
+        float slope = 0;
+        const float g = evaluate(b, slope);
+        if (std::abs(g) <= 2e-6f * reach * d) break;
+        (g > 0 ? lo : hi) = b;
+        float next = slope < 0 ? b - g / slope : 0.5f * (lo + hi);
+        if (!(next > lo && next < hi)) next = 0.5f * (lo + hi);
+        if (hi - lo < 1e-7f * upper) break;
+        b = next;
+    }
+    // Rotate the curve so that its end lies along the chord: by -arg T.
+    const float tipLength = glm::length(tip);
+    if (!(tipLength > 0)) return false;
+    const glm::vec2 unturn(tip.x / tipLength, -tip.y / tipLength);
+    for (size_t k = 0; k < n; ++k) {
+        const glm::vec2 dir(turn[k].y, -turn[k].z);
+        const glm::vec2 r(unturn.x * dir.x - unturn.y * dir.y, unturn.x * dir.y + unturn.y * dir.x);
+        w.position[k + 1] = w.position[k] + w.length[k] * (r.x * along + r.y * side);
+    }
+    return true;
+}
+
 // The points of stepFabrikPoints as rotations: each bone, from the base up, turned toward the
 // next point by the smallest turn within its limits; then forward kinematics.
 void finishFabrikPoints(Chain& c) {
@@ -699,11 +804,17 @@ IkResult solveIk(IkMethod method, const Rig& rig, std::span<const uint32_t> chai
             // iteration); turned into rotations when they reach, stop or run out, and if the
             // exact limits then leave the tip short, rotation iterations go on from there.
             bool points = reachable && !c.aimed;
+            bool first = true;
             const glm::vec3 firstAxis = glm::normalize(c.jointFrame(0) * kBoneAxis);
             result = iterate(
                 c, options, result,
                 [&] {
                     if (!points) return stepFabrik(c, reachable);
+                    // A target far from where the tip starts (a solve from rest, not a warm
+                    // start following a moving target): the curve first.
+                    if (first && c.effectorError() > kArcStart * c.reach())
+                        arcFirstPass(c, firstAxis);
+                    first = false;
                     stepFabrikPoints(c, firstAxis);
                     return false;
                 },
