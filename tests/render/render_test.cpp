@@ -217,7 +217,7 @@ TEST(RenderMaterial, LeafTransmitsItsTranslucencyFromBehind) {
     EXPECT_NEAR(above.at(4, 4)[0], 2 * 0.5f / kPi, 1e-4f);
 }
 
-TEST(RenderInstances, TwoCopiesCoverTwiceTheArea) {
+TEST(RenderInstances, AFullAndAHalfSizeCopyCoverOneAndAQuarterTimesTheArea) {
     Scene one, two;
     one.addPlant(test::cylinder(0.05f, 1.0f), 0);
     const uint32_t p = two.addPlant(test::cylinder(0.05f, 1.0f), 0);

@@ -257,12 +257,13 @@ TEST_F(MeshCli, MissingGrammarFileExitsWith2) {
 }
 
 /// Loads a .glb written by `sylva mesh` in three.js (GLTFLoader under Node) and checks the
-/// skinned mesh and skeleton against `--stats`. three is installed from npm on first use; a
+/// skinned mesh and skeleton against counts derived from the grammar by hand (bones: the F
+/// drawn outside polygons), which `--stats` must report too. three is installed from npm on first use; a
 /// machine where that fails fails these tests (the script exits 77), never skips them.
 class MeshThreejs : public MeshCli {
 protected:
     void loadInThreejs(const std::string& grammar, const std::vector<std::string>& options,
-                       uint64_t roots, uint64_t skinnedMeshes) {
+                       uint64_t bones, uint64_t roots, uint64_t skinnedMeshes) {
         const std::string out = path("plant.glb");
         std::vector<std::string> args = {"mesh", grammar, "-o", out, "--stats"};
         args.insert(args.end(), options.begin(), options.end());
@@ -270,9 +271,10 @@ protected:
         ASSERT_EQ(r.exitCode, 0) << r.err;
         const MeshStats stats = parseStats(r.err);
         ASSERT_TRUE(stats.bones) << "--stats wrote:\n" << r.err;
+        EXPECT_EQ(*stats.bones, bones) << r.err;
         const RunResult check =
             run("/bin/bash", {std::string(SYLVA_SOURCE_DIR) + "/scripts/threejs-check.sh", out,
-                              "--bones", std::to_string(*stats.bones), "--roots",
+                              "--bones", std::to_string(bones), "--roots",
                               std::to_string(roots), "--skinned-meshes",
                               std::to_string(skinnedMeshes)});
         EXPECT_EQ(check.exitCode, 0)
@@ -283,12 +285,13 @@ protected:
 };
 
 TEST_F(MeshThreejs, Fig124aLoadsAsOneSkinnedMeshOnItsSkeleton) {
-    loadInThreejs(kFig124a, {"-n", "2"}, 1, 1);
+    // F --> F[+F]F[-F]F: 5 F a step, so 5^2 = 25 bones after 2 steps.
+    loadInThreejs(kFig124a, {"-n", "2"}, 25, 1, 1);
 }
 
 TEST_F(MeshThreejs, AJumpStartsASecondRootBone) {
     // Segments drawn after an `f` jump start a new root: 5 bones, 2 roots.
-    loadInThreejs(write("roots.lsys", "axiom: F[+F]F f F F\nendlsystem\n"), {}, 2, 1);
+    loadInThreejs(write("roots.lsys", "axiom: F[+F]F f F F\nendlsystem\n"), {}, 5, 2, 1);
 }
 
 TEST_F(MeshThreejs, TwoMaterialsAreTwoSkinnedMeshesOnOneSkeleton) {
@@ -296,7 +299,7 @@ TEST_F(MeshThreejs, TwoMaterialsAreTwoSkinnedMeshesOnOneSkeleton) {
     // material): three makes one SkinnedMesh per glTF primitive, all on the one skeleton.
     loadInThreejs(
         write("colors.lsys", "axiom: F[+F;F]F{.+(90)f.+(90)f.+(90)f.}\nendlsystem\n"),
-        {"--subdiv", "1"}, 1, 3);
+        {"--subdiv", "1"}, 4, 1, 3);  // F, +F, ;F in the branch, F after it: 4 bones
 }
 
 }  // namespace

@@ -260,8 +260,14 @@ TEST_F(RenderCli, StepsOnTheCommandLineOverrideTheScene) {
 TEST_F(RenderCli, NoFileRendersTheBuiltInDefaultTreeWhichIsTheExampleFile) {
     RunResult builtIn = sylva({"render", "--size", "48x32", "--spp", "1", "-o", out("a.png")});
     ASSERT_EQ(builtIn.exitCode, 0) << builtIn.err;
-    // The default tree is about half a million triangles (issue 4, section 6).
-    EXPECT_TRUE(contains(builtIn.err, "527,336 triangles")) << builtIn.err;
+    // The default tree was asked for as "about half a million triangles": 400,000 to 600,000.
+    const size_t end = builtIn.err.find(" triangles");
+    ASSERT_NE(end, std::string::npos) << builtIn.err;
+    std::string digits;
+    for (size_t i = builtIn.err.rfind(' ', end - 1) + 1; i < end; ++i)
+        if (builtIn.err[i] != ',') digits += builtIn.err[i];
+    EXPECT_GE(std::stoull(digits), 400000u) << builtIn.err;
+    EXPECT_LE(std::stoull(digits), 600000u) << builtIn.err;
     RunResult file = sylva({"render", kExamples + "/default_tree.lsys", "--size", "48x32", "--spp",
                             "1", "-o", out("b.png")});
     ASSERT_EQ(file.exitCode, 0) << file.err;
@@ -274,15 +280,62 @@ TEST_F(RenderCli, NoFileRendersTheBuiltInDefaultTreeWhichIsTheExampleFile) {
     EXPECT_EQ(image.value->height, 32);
 }
 
-TEST_F(RenderCli, InstancesOfASceneFile) {
-    const std::string scene =
-        write("scene.toml", "[plant]\ngrammar = \"" + kGrammar +
-                                "\"\nsteps = 2\n[[instance]]\ntranslation = [0, 0, 0]\n"
-                                "[[instance]]\ntranslation = [300, 0, 0]\nrotation = [0, 45, 0]\n"
-                                "[[instance]]\ntranslation = [600, 0, 0]\nscale = 0.5\n");
-    RunResult r = sylva({"render", scene, "--size", "32x16", "--spp", "1", "-o", out("a.png")});
+TEST_F(RenderCli, OneSegmentHasTheTrianglesOfItsTube) {
+    // One F is one tube of k = 8 sides: k side quads and two caps, each a fan of k/2 quads, so
+    // 2k = 16 quads; each quad is 2 x 4^L triangles at subdivision level L (turtle/tubes.h).
+    const std::string one = write("one.lsys", "axiom: F\nendlsystem\n");
+    for (const auto& [level, triangles] :
+         {std::pair{0, "32 triangles"}, std::pair{1, "128 triangles"}, std::pair{2, "512 triangles"}}) {
+        RunResult r = sylva({"render", one, "--subdiv", std::to_string(level), "--size", "8x8",
+                             "--spp", "1", "-o", out("a.png")});
+        ASSERT_EQ(r.exitCode, 0) << r.err;
+        EXPECT_TRUE(contains(r.err, std::string(", ") + triangles + ":")) << level << ": " << r.err;
+    }
+    // Three copies: three times the triangles.
+    const std::string scene = write("three.toml", "[plant]\ngrammar = \"one.lsys\"\nsubdiv = 0\n"
+                                                  "[[instance]]\n[[instance]]\n"
+                                                  "translation = [3, 0, 0]\n[[instance]]\n"
+                                                  "translation = [6, 0, 0]\n");
+    RunResult r = sylva({"render", scene, "--size", "8x8", "--spp", "1", "-o", out("b.png")});
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    EXPECT_TRUE(contains(r.err, "in 3 instances of 1 plant")) << r.err;
+    EXPECT_TRUE(contains(r.err, "96 triangles in 3 instances of 1 plant")) << r.err;
+}
+
+TEST_F(RenderCli, InstancesStandWhereTheSceneFilePutsThem) {
+    // Sticks 1 long and 0.2 wide (radius 0.1) along +Y, seen by an orthographic camera 2 units
+    // high on a 64 x 32 image: 4 x 2 units, x from 3 to 7 and y from -0.5 to 1.5, so a pixel is
+    // 1/16 unit; world (x, y) is pixel column 16 (x - 3), row 16 (1.5 - y).
+    const std::string scene =
+        write("scene.toml",
+              "[plant]\ngrammar = \"stick.lsys\"\n"
+              "[[instance]]\ntranslation = [4, 0, 0]\n"                 // column 16
+              "[[instance]]\ntranslation = [6, 0, 0]\n"                 // column 48
+              "[[instance]]\ntranslation = [5, 0, 0]\nscale = 0.5\n"    // column 32, up to y 0.5
+              "[camera]\nposition = [5, 0.5, 10]\ntarget = [5, 0.5, 0]\n"
+              "projection = \"orthographic\"\nheight = 2\n"
+              "[ground]\nenabled = false\n[render]\nsize = [64, 32]\nspp = 4\n");
+    write("stick.lsys", "axiom: !(0.2)F\nendlsystem\n");
+    RunResult r = sylva({"render", scene, "--quiet", "-o", out("a.png")});
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    sylva::lsys::Result<sylva::render::Image> img = sylva::render::readImage(out("a.png"));
+    ASSERT_TRUE(img.ok());
+    auto covered = [&](int x, int y) { return img.value->at(x, y)[3] > 0.5f; };
+    // y = 0.75 (row 12): the two full sticks, nothing at the half-size one or between.
+    EXPECT_TRUE(covered(16, 12));
+    EXPECT_TRUE(covered(48, 12));
+    EXPECT_FALSE(covered(32, 12));
+    EXPECT_FALSE(covered(24, 12));
+    EXPECT_FALSE(covered(4, 12));
+    EXPECT_FALSE(covered(60, 12));
+    // y = 0.25 (row 20): all three.
+    EXPECT_TRUE(covered(16, 20));
+    EXPECT_TRUE(covered(32, 20));
+    EXPECT_TRUE(covered(48, 20));
+    // Radius 0.1 = 1.6 pixels: two columns off the axis is outside the stick.
+    EXPECT_FALSE(covered(13, 20));
+    EXPECT_FALSE(covered(19, 20));
+    // Above the sticks' tips (y = 1.3, row 3): nothing, apart from the domed tip caps below.
+    EXPECT_FALSE(covered(16, 3));
 }
 
 TEST_F(RenderCli, ExrWithAovsKeepsTheExtraChannels) {
