@@ -15,6 +15,7 @@
 #include <glm/ext/quaternion_float.hpp>
 #include <glm/vec3.hpp>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "animate/pose.h"
@@ -52,15 +53,17 @@ struct BezierHandle {
 /// (call it after changing keys or the interpolation): for CatmullRom the inner Bezier points
 /// of each segment; for orientations each segment's precomputed slerp arcs (and for Spline the
 /// squad's inner points). While they are missing (sizes that do not fit) the same values are
-/// computed at each evaluation instead, with the same result.
+/// computed at each evaluation instead, with the same result to rounding.
 template <class T>
 struct Track {
     std::vector<double> time;          ///< key times, seconds, strictly increasing
     std::vector<T> value;              ///< key values (unit quaternions for orientations)
     std::vector<BezierHandle<T>> in;   ///< Bezier: incoming handle per key
     std::vector<BezierHandle<T>> out;  ///< Bezier: outgoing handle per key
-    Interpolation interpolation = Interpolation::Linear;  ///< Slerp is the orientations' default
-    Extrapolation extrapolation = Extrapolation::Clamp;   ///< before the first / after the last
+    /// Linear for scalars and vectors, Slerp for orientations by default.
+    Interpolation interpolation =
+        std::is_same_v<T, glm::quat> ? Interpolation::Slerp : Interpolation::Linear;
+    Extrapolation extrapolation = Extrapolation::Clamp;  ///< before the first / after the last
     std::vector<T> control;           ///< derived by prepare(), per key (see above)
     std::vector<float> controlAngle;  ///< derived (orientations): two arc angles per key
 
@@ -82,7 +85,7 @@ using QuatTrack = Track<glm::quat>;   ///< orientation channel, unit quaternions
 QuatTrack makeQuatTrack(Interpolation interpolation = Interpolation::Slerp,
                         Extrapolation extrapolation = Extrapolation::Clamp);
 
-/// Fills track.control (the Catmull-Rom Bezier points, or the squad points) from the keys.
+/// Fills the derived arrays (control, controlAngle) from the keys and the interpolation.
 template <class T>
 void prepare(Track<T>& track);
 

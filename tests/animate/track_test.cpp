@@ -433,6 +433,13 @@ TEST(TrackValidate, GoodTracksHaveNoErrors) {
     std::mt19937_64 rng(85);
     EXPECT_TRUE(validate(randomQuatTrack(rng, Interpolation::Spline, 5), "r").empty());
     EXPECT_TRUE(validate(scalarTrack(Interpolation::Linear, {{0, 1}, {1, 2}}), "s").empty());
+    // A default orientation track is a slerp track.
+    QuatTrack plain;
+    plain.add(0, glm::quat(1, 0, 0, 0));
+    plain.add(1, glm::angleAxis(1.0f, glm::vec3(0, 1, 0)));
+    EXPECT_EQ(plain.interpolation, Interpolation::Slerp);
+    EXPECT_TRUE(validate(plain, "q").empty());
+    EXPECT_EQ(ScalarTrack{}.interpolation, Interpolation::Linear);
 }
 
 TEST(TrackValidate, BadTracksGiveErrorsAndEvaluateSafely) {
