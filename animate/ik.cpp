@@ -603,17 +603,38 @@ bool arcFirstPass(Chain& c, glm::vec3 firstAxis) {
 }
 
 // The points of stepFabrikPoints as rotations: each bone, from the base up, turned toward the
-// next point by the smallest turn within its limits; then forward kinematics.
+// next point by the smallest turn within its limits; then forward kinematics. pointJoint's work,
+// with one normalisation a bone: the turn from `have` to `want` (neither unit) is
+// (|have| |want| + have . want, have x want), normalised together with its product with the
+// old rotation.
 void finishFabrikPoints(Chain& c) {
     IkWorkspace& w = c.w;
-    // pointJoint moves position[k + 1] as it goes: the points are kept in scratch.
-    std::copy(w.position.begin() + 1, w.position.begin() + long(c.active) + 1,
-              w.scratch.begin() + 1);
+    glm::quat parent = c.base;
+    glm::vec3 joint = w.position[0];
     for (size_t k = 0; k < c.active; ++k) {
-        const glm::vec3 toward = w.scratch[k + 1] - w.position[k];
-        const float len = glm::length(toward);
-        // Points of a bone of length 0 coincide; pointJoint leaves such a bone as it is.
-        pointJoint(c, k, len > 1e-12f ? toward / len : glm::vec3(0, 1, 0));
+        const glm::quat frameK = parent * w.frame[k];
+        // The point iterations' next joint, read before forward kinematics overwrites it.
+        const glm::vec3 toward = w.position[k + 1] - joint;
+        if (w.length[k] > 0 && glm::dot(toward, toward) > 1e-24f) {
+            // In the joint's frame: the bone's direction there, and the one wanted.
+            const glm::vec3 have = w.local[k] * w.offset[k];
+            const glm::vec3 want = glm::conjugate(frameK) * toward;
+            const float lengths = std::sqrt(glm::dot(have, have) * glm::dot(want, want));
+            const float d = glm::dot(have, want);
+            glm::quat turned;
+            if (d > -0.999999f * lengths) {
+                const glm::vec3 axis = glm::cross(have, want);
+                turned = glm::quat(lengths + d, axis.x, axis.y, axis.z) * w.local[k];
+            } else {  // opposite: rotationBetweenUnit's turn by pi
+                turned =
+                    rotationBetweenUnit(glm::normalize(have), glm::normalize(want)) * w.local[k];
+            }
+            w.local[k] = clampHalf(unitQuat(turned), w.limits[k]);
+        }
+        parent = frameK * w.local[k];
+        w.world[k] = parent;
+        joint += w.scale[k] * (parent * w.offset[k]);
+        w.position[k + 1] = joint;
     }
     c.forward(c.active);
 }
