@@ -1,14 +1,15 @@
-/// mesh_bench: Catmull-Clark refinement and export speed (issue 3, section 7): the stencil
+/// mesh_bench: Catmull-Clark refinement and export speed (target: 10 M refined vertices a second
+/// through the stencils on one core; figures in bench/README.md): the stencil
 /// table applied to a posed cage (the per-frame path of animation), building the refinement,
 /// the rest-pose refine with UVs and influences, and glb writing. The cage is a forest of
 /// straight 8-sided tubes built here (rings of 8 at every joint, quad fans as caps, two bones
-/// blended per ring), sized so level 2 gives about 290,000 refined vertices, the figure the
-/// issue quotes. The same stages are then timed on two plants built from grammar files as
-/// studio/plant_build.cpp builds them (the default example tree, and ABOP Fig 2.6a at n = 20,
-/// 1,048,575 segments; `--fig2_6a-n=N` picks another n): interpret, buildTubes,
-/// buildRefinement, applyStencils and refine at level 2, and writing the mesh (.glb for the
-/// tree; .obj for Fig 2.6a, whose million bones glTF's 16-bit joints cannot address). A summary
-/// of those figures is printed at the end. See bench/README.md.
+/// blended per ring), sized so level 2 gives about 290,000 refined vertices, the plant size
+/// whose stencil pass was first measured at about 2 ms a frame. The same stages are then timed on
+/// two plants built from grammar files as studio/plant_build.cpp builds them (the default example
+/// tree, and ABOP Fig 2.6a at n = 20, 1,048,575 segments; `--fig2_6a-n=N` picks another n):
+/// interpret, buildTubes, buildRefinement, applyStencils and refine at level 2, and writing the
+/// mesh (.glb for the tree; .obj for Fig 2.6a, whose million bones glTF's 16-bit joints cannot
+/// address). A summary of those figures is printed at the end. See bench/README.md.
 
 #include <benchmark/benchmark.h>
 
@@ -75,8 +76,8 @@ Forest makeForest(int tubes, int rings, int sides = 8) {
         for (int r = 0; r < rings; ++r)
             for (int k = 0; k < sides; ++k) {
                 const float a = 2 * std::numbers::pi_v<float> * float(k) / float(sides);
-                c.positions.push_back({x0 + 0.05f * std::cos(a), 0.2f * float(r),
-                                       z0 - 0.05f * std::sin(a)});
+                c.positions.push_back(
+                    {x0 + 0.05f * std::cos(a), 0.2f * float(r), z0 - 0.05f * std::sin(a)});
                 c.uvs.push_back({float(k) / float(sides), 0.2f * float(r)});
                 const uint16_t lo = uint16_t(bone0 + std::max(0, std::min(r - 1, rings - 2)));
                 const uint16_t hi = uint16_t(bone0 + std::min(r, rings - 2));
@@ -106,8 +107,9 @@ Forest makeForest(int tubes, int rings, int sides = 8) {
             auto ring = [&](uint32_t start, int j) { return start + uint32_t(j % sides); };
             c.faceIndices.insert(c.faceIndices.end(), {bottom, ring(base, 2 * m + 2),
                                                        ring(base, 2 * m + 1), ring(base, 2 * m)});
-            c.faceIndices.insert(c.faceIndices.end(), {top, ring(last, 2 * m),
-                                                       ring(last, 2 * m + 1), ring(last, 2 * m + 2)});
+            c.faceIndices.insert(
+                c.faceIndices.end(),
+                {top, ring(last, 2 * m), ring(last, 2 * m + 1), ring(last, 2 * m + 2)});
             c.faceSize.push_back(4);
             c.faceSize.push_back(4);
             c.faceMaterial.push_back(0);
@@ -191,7 +193,6 @@ void BM_WriteGlb(benchmark::State& state) {
     state.counters["triangles"] = double(mesh.triangleCount());
 }
 BENCHMARK(BM_WriteGlb)->Unit(benchmark::kMillisecond);
-
 
 // ---- Real plants, built from grammar files as studio/plant_build.cpp builds them ----------
 
@@ -331,10 +332,10 @@ void BM_PlantInterpret(benchmark::State& state, PlantSpec spec) {
     state.counters["bones"] = double(bones);
     state.counters["bones_per_second"] =
         benchmark::Counter(double(bones), benchmark::Counter::kIsIterationInvariantRate);
-    record(p->label, 0, "interpret (modules)", {"modules", double(p->string.size()), total / n,
-                                                state.iterations()});
-    record(p->label, 1, "interpret (bones)", {"bones", double(bones), total / n,
-                                              state.iterations()});
+    record(p->label, 0, "interpret (modules)",
+           {"modules", double(p->string.size()), total / n, state.iterations()});
+    record(p->label, 1, "interpret (bones)",
+           {"bones", double(bones), total / n, state.iterations()});
 }
 
 void BM_PlantBuildTubes(benchmark::State& state, PlantSpec spec) {
@@ -353,8 +354,9 @@ void BM_PlantBuildTubes(benchmark::State& state, PlantSpec spec) {
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(p->cage.vertexCount()));
     state.counters["cage_vertices"] = double(p->cage.vertexCount());
     state.counters["cage_faces"] = double(p->cage.faceCount());
-    record(p->label, 2, "buildTubes", {"cage vertices", double(p->cage.vertexCount()),
-                                       total / double(state.iterations()), state.iterations()});
+    record(p->label, 2, "buildTubes",
+           {"cage vertices", double(p->cage.vertexCount()), total / double(state.iterations()),
+            state.iterations()});
 }
 
 void BM_PlantBuildRefinement(benchmark::State& state, PlantSpec spec) {
@@ -378,9 +380,9 @@ void BM_PlantBuildRefinement(benchmark::State& state, PlantSpec spec) {
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(refined));
     state.counters["refined_vertices"] = double(refined);
     state.counters["stencil_entries_per_vertex"] = double(entries) / double(refined);
-    record(p->label, 3, "buildRefinement L2", {"refined vertices", double(refined),
-                                               total / double(state.iterations()),
-                                               state.iterations()});
+    record(p->label, 3, "buildRefinement L2",
+           {"refined vertices", double(refined), total / double(state.iterations()),
+            state.iterations()});
 }
 
 void BM_PlantApplyStencils(benchmark::State& state, PlantSpec spec) {
@@ -401,9 +403,9 @@ void BM_PlantApplyStencils(benchmark::State& state, PlantSpec spec) {
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(out.size()));
     state.counters["cage_vertices"] = double(p->cage.vertexCount());
     state.counters["refined_vertices"] = double(out.size());
-    record(p->label, 4, "applyStencils L2", {"refined vertices", double(out.size()),
-                                             total / double(state.iterations()),
-                                             state.iterations()});
+    record(p->label, 4, "applyStencils L2",
+           {"refined vertices", double(out.size()), total / double(state.iterations()),
+            state.iterations()});
 }
 
 void BM_PlantRefine(benchmark::State& state, PlantSpec spec) {
@@ -424,8 +426,9 @@ void BM_PlantRefine(benchmark::State& state, PlantSpec spec) {
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(r->refinedVertexCount()));
     state.counters["refined_vertices"] = double(r->refinedVertexCount());
     state.counters["triangles"] = double(r->refinedTriangleCount());
-    record(p->label, 5, "refine L2", {"refined vertices", double(r->refinedVertexCount()),
-                                      total / double(state.iterations()), state.iterations()});
+    record(p->label, 5, "refine L2",
+           {"refined vertices", double(r->refinedVertexCount()), total / double(state.iterations()),
+            state.iterations()});
 }
 
 /// Writes the exported mesh as .glb (`obj` false) or .obj with its .mtl (`obj` true); the
@@ -435,8 +438,8 @@ void BM_PlantWrite(benchmark::State& state, PlantSpec spec, bool obj) {
     if (p == nullptr) return;
     const SkinnedMesh* mesh = meshOf(*p, state);
     if (mesh == nullptr) return;
-    const std::filesystem::path path =
-        std::filesystem::temp_directory_path() / (obj ? "sylva_mesh_bench.obj" : "sylva_mesh_bench.glb");
+    const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                       (obj ? "sylva_mesh_bench.obj" : "sylva_mesh_bench.glb");
     uintmax_t bytes = 0;
     double total = 0;
     for (auto _ : state) {
@@ -486,10 +489,12 @@ void registerPlant(const PlantSpec& s, int stages) {
 
 void printSummary() {
     if (figures().empty()) return;
-    std::printf("\nreal plants, level %d, 8 sides, one thread (target: applyStencils 10 M refined "
-                "vertices/s)\n", kLevel);
-    std::printf("%-16s %-20s %12s %-17s %10s %12s %5s\n", "plant", "stage", "size", "of",
-                "s/iter", "M/s (MB/s)", "iters");
+    std::printf(
+        "\nreal plants, level %d, 8 sides, one thread (target: applyStencils 10 M refined "
+        "vertices/s)\n",
+        kLevel);
+    std::printf("%-16s %-20s %12s %-17s %10s %12s %5s\n", "plant", "stage", "size", "of", "s/iter",
+                "M/s (MB/s)", "iters");
     for (const auto& [plant, stages] : figures())
         for (const auto& [order, sf] : stages) {
             const auto& [stage, f] = sf;
@@ -521,9 +526,8 @@ int main(int argc, char** argv) {
         registerPlant({"fig2_6a_n20", "abop/fig2_6a.lsys", 20, 4}, kInterpretAndTubes);
     // glTF's joints are 16-bit: the skin holds at most 65,536 bones, 2^n - 1 for Fig 2.6a.
     const int big = kInterpretAndTubes | kRefinement | kObj | (gFig2_6aSteps <= 16 ? kGlb : 0);
-    registerPlant({"fig2_6a_n" + std::to_string(gFig2_6aSteps), "abop/fig2_6a.lsys",
-                   gFig2_6aSteps, 4},
-                  big);
+    registerPlant(
+        {"fig2_6a_n" + std::to_string(gFig2_6aSteps), "abop/fig2_6a.lsys", gFig2_6aSteps, 4}, big);
     benchmark::Initialize(&argc, argv);
     if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
     benchmark::RunSpecifiedBenchmarks();

@@ -1,4 +1,4 @@
-/// render_bench: the speed figures of issue 4, section 6, as a plain program that prints a
+/// render_bench: the renderer's speed figures (targets in bench/README.md) as a plain program that prints a
 /// summary table (each figure over several runs: min, median, max). The plant is built the way
 /// `sylva mesh` / `sylva render` build a user's plant (parse, derive with the turtle's query
 /// hook, homomorphism, interpret, tubes, organs, Catmull-Clark level 2, one mesh with the organs
@@ -247,14 +247,6 @@ render::Bounds meshBounds(const turtle::SkinnedMesh& m) {
     return b;
 }
 
-/// The ground plane's height as render.cpp places it (render/scene.h, Ground::height): 0 where
-/// the turtle starts, or the scene's lowest point when the scene lies wholly above or below 0.
-float groundHeight(const render::Environment& env, const render::Bounds& b) {
-    if (env.ground.height) return *env.ground.height;
-    if (b.empty()) return 0;
-    return (b.min.y <= 0 && b.max.y >= 0) ? 0.0f : b.min.y;
-}
-
 // ---- small helpers for the raw rays: the renderer's own (render/sampling.h) ---------------
 using namespace render::math;  // NOLINT
 
@@ -366,7 +358,7 @@ RawResult traceRawKernel(const render::Scene& scene, const render::Camera& camer
     const render::Bounds sb = scene.bounds();
     const Vec3 ext = sb.max - sb.min;
     const float eps = std::max(std::sqrt(dot(ext, ext)), 1e-3f) * 2e-5f;
-    const float groundY = groundHeight(env, sb);
+    const float groundY = render::groundHeight(env.ground, sb);
     const Vec3 sunDir = env.sun.direction();
     const float cosMax = std::cos(env.sun.angularRadius * kPi / 180.0f);
     const bool ground = env.ground.enabled;
@@ -734,7 +726,7 @@ int main(int argc, char** argv) {
                 std::printf("camera %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.4f\n",
                             cam.position.x, cam.position.y, cam.position.z, cam.target.x,
                             cam.target.y, cam.target.z, cam.up.x, cam.up.y, cam.up.z, cam.fovY);
-                std::printf("ground %.6f\n", groundHeight(env, scene.bounds()));
+                std::printf("ground %.6f\n", render::groundHeight(env.ground, scene.bounds()));
                 const render::Sun& sun = env.sun;
                 std::printf("sun %.4f %.4f %.4f %.4f %.4f %.4f %.4f\n", sun.azimuth,
                             sun.elevation, sun.angularRadius, sun.intensity, sun.color.x,

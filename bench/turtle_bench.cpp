@@ -1,4 +1,4 @@
-/// turtle_bench: turtle interpretation speed (issue 3, section 7) for the default example tree
+/// turtle_bench: turtle interpretation speed (targets in bench/README.md) for the default example tree
 /// (ABOP Fig 2.6a) and million-segment plants (ABOP Fig 1.24a at n = 9: 1,953,125 segments;
 /// Fig 2.6a at n = 20), and the query pass alone (the turtle moving, nothing built). Each string is
 /// derived once, outside the timing; each iteration runs interpret() on it (one thread) and the

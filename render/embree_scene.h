@@ -1,6 +1,7 @@
 #pragma once
 // The Embree side of a Scene: private to render/ (scene.cpp builds it, render.cpp traces it).
-// Not a public header: nothing outside render/ includes it.
+// Not a public header: outside render/ only bench/render_bench.cpp includes it, to time Embree
+// alone on the renderer's own scene.
 
 #include <embree3/rtcore.h>
 

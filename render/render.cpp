@@ -390,6 +390,14 @@ std::vector<lsys::Diagnostic> checkSettings(const RenderSettings& s) {
     return e;
 }
 
+float groundHeight(const Ground& ground, const Bounds& bounds) {
+    // By default the ground passes through the origin, where the turtle starts (a trunk's
+    // rounded base cap then sinks into it), unless the scene lies wholly above or below it.
+    if (ground.height) return *ground.height;
+    if (bounds.empty() || (bounds.min.y <= 0 && bounds.max.y >= 0)) return 0.0f;
+    return bounds.min.y;
+}
+
 std::vector<lsys::Diagnostic> checkTraceable(const Scene& scene, const Camera& camera) {
     std::vector<lsys::Diagnostic> e;
     auto within = [](const Vec3& p) {
@@ -458,12 +466,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     c.sunIrradiance = env.sun.color * env.sun.intensity;
     c.sky = env.sky;
     c.ground = env.ground;
-    // By default the ground passes through the origin, where the turtle starts (a trunk's
-    // rounded base cap then sinks into it), unless the scene lies wholly above or below it.
-    c.groundY = env.ground.height ? *env.ground.height
-                : sc.bounds.empty() || (sc.bounds.min.y <= 0 && sc.bounds.max.y >= 0)
-                    ? 0.0f
-                    : sc.bounds.min.y;
+    c.groundY = groundHeight(env.ground, sc.bounds);
     c.hazeDistance = env.ground.hazeDistance > 0   ? env.ground.hazeDistance
                      : env.ground.hazeDistance == 0 ? sc.sceneScale * 60.0f
                                                     : 0.0f;

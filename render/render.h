@@ -53,6 +53,11 @@ using Progress = std::function<bool(double fraction)>;
 /// Checks the settings (size 1..kMaxImageSide, spp >= 1, bounces 0..1, threads >= 0).
 std::vector<lsys::Diagnostic> checkSettings(const RenderSettings& settings);
 
+/// The height of the ground plane for a scene of `bounds`: Ground::height when set, else 0
+/// (where the turtle starts), or the scene's lowest point when it lies wholly above or below 0.
+/// The one rule, used by render() and by bench/render_bench.
+float groundHeight(const Ground& ground, const Bounds& bounds);
+
 /// Checks that the camera (position, target, up, orthographic height) and the bounds of the
 /// committed scene are finite and within kMaxTraceCoordinate; render() refuses them otherwise.
 std::vector<lsys::Diagnostic> checkTraceable(const Scene& scene, const Camera& camera);

@@ -285,7 +285,7 @@ TEST(RigidTransforms, ComposeInverseAndMatricesAgree) {
 }
 
 TEST(TurtleSkeleton, StoresFiftySixBytesABone) {
-    // What makes a million-bone plant cheap to build (issue 3: under 0.1 s): one 28-byte rigid
+    // What makes a million-bone plant cheap to build (the target: under 0.1 s): one 28-byte rigid
     // rest transform and eight small per-bone values; nothing per bone is derived and stored.
     Plant p = plantOf("FFF[+F]F");
     const Skeleton& k = p.skeleton;
