@@ -11,7 +11,7 @@ constexpr float kPi = 3.14159265358979f;
 const glm::vec3 kBoneAxis(0, 1, 0);
 // FABRIK starts from arcFirstPass's curve when the tip starts farther than this fraction of the
 // chain's reach from the target.
-constexpr float kArcStart = 0.1f;
+constexpr float kArcStart = 0.03f;
 
 // q / |q| with one division (GLM divides each component).
 inline glm::quat unitQuat(glm::quat q) {
@@ -519,27 +519,17 @@ glm::vec2 cosSin(float x) {
     return {co, si};
 }
 
-// FABRIK's first pass on a target that asks for a large change, in closed form: the points put
-// on a planar curve from the base to the target whose turn at joint k is B m_k (m_k the
-// mobility of bone k: stiff bones bend less), in the plane of the chord and the first bone's
-// rest direction, the first bone leaning from the chord toward that rest direction. For equal
-// mobilities the curve is a circular arc through the base and the target. B solves
-// |sum_k l_k e^{-i B C_k}| = |target - base| (C_k = m_1 + ... + m_k, safeguarded Newton on the
-// squared length, B at most 2 pi / C_{n-1}: the curve closes on itself at most once). From the
-// straight rest chain FABRIK spreads the bending over the chain slowly (error ratio about 0.88
-// an iteration on a 20-bone chain reaching for 90% of its length, 35 iterations to 1e-3); the
-// curve starts it with the bending spread, the point passes then apply the cones. False (the
-// points left alone) when the target is at the base or the chain has fewer than two bones.
-bool arcFirstPass(Chain& c, glm::vec3 firstAxis) {
+// arcFirstPass's curve for bones first..n-1, from position[first], the first of them leaning
+// toward `firstAxis`.
+bool arcFrom(Chain& c, size_t first, glm::vec3 firstAxis) {
     IkWorkspace& w = c.w;
     const size_t n = c.active;
-    if (n < 2) return false;
-    const glm::vec3 chord = c.target - w.position[0];
+    const glm::vec3 chord = c.target - w.position[first];
     const float d = glm::length(chord);
     float reach = 0, turnSum = 0;
-    for (size_t k = 0; k < n; ++k) {
+    for (size_t k = first; k < n; ++k) {
         reach += w.length[k];
-        if (k > 0 && w.length[k] > 0) turnSum += w.mobility[k];
+        if (k > first && w.length[k] > 0) turnSum += w.mobility[k];
     }
     if (!(d > 1e-6f * reach) || !(turnSum > 0)) return false;
     const glm::vec3 along = chord / d;
@@ -555,15 +545,15 @@ bool arcFirstPass(Chain& c, glm::vec3 firstAxis) {
     // scratch[k].x, cos and sin of B C_k in scratch[k].y, .z.
     glm::vec3* turn = w.scratch.data();
     float cumulative = 0;
-    for (size_t k = 0; k < n; ++k) {
-        if (k > 0 && w.length[k] > 0) cumulative += w.mobility[k];
+    for (size_t k = first; k < n; ++k) {
+        if (k > first && w.length[k] > 0) cumulative += w.mobility[k];
         turn[k].x = cumulative;
     }
     // |T(B)|^2 - d^2 and its derivative, T(B) = sum_k l_k (cos B C_k, -sin B C_k).
     glm::vec2 tip(0);
     auto evaluate = [&](float b, float& derivative) {
         glm::vec2 t(0), dt(0);
-        for (size_t k = 0; k < n; ++k) {
+        for (size_t k = first; k < n; ++k) {
             const glm::vec2 cs = cosSin(b * turn[k].x);
             turn[k].y = cs.x;
             turn[k].z = cs.y;
@@ -594,10 +584,42 @@ bool arcFirstPass(Chain& c, glm::vec3 firstAxis) {
     const float tipLength = glm::length(tip);
     if (!(tipLength > 0)) return false;
     const glm::vec2 unturn(tip.x / tipLength, -tip.y / tipLength);
-    for (size_t k = 0; k < n; ++k) {
+    for (size_t k = first; k < n; ++k) {
         const glm::vec2 dir(turn[k].y, -turn[k].z);
         const glm::vec2 r(unturn.x * dir.x - unturn.y * dir.y, unturn.x * dir.y + unturn.y * dir.x);
         w.position[k + 1] = w.position[k] + w.length[k] * (r.x * along + r.y * side);
+    }
+    return true;
+}
+
+// FABRIK's first pass on a target that asks for a large change, in closed form: the points put
+// on a planar curve from the base to the target whose turn at joint k is B m_k (m_k the
+// mobility of bone k: stiff bones bend less), in the plane of the chord and the first bone's
+// rest direction, the first bone leaning from the chord toward that rest direction. For equal
+// mobilities the curve is a circular arc through the base and the target. B solves
+// |sum_k l_k e^{-i B C_k}| = |target - base| (C_k = m_1 + ... + m_k, safeguarded Newton on the
+// squared length, B at most 2 pi / C_{n-1}: the curve closes on itself at most once). When the
+// curve's first bone leaves its cone (about the rest direction, as in stepFabrikPoints) it is
+// put on the cone's edge, in the same plane, and the curve fitted again to the bones after it,
+// from its end, about its direction; and so on. From the straight rest chain FABRIK spreads the
+// bending over the chain slowly (error ratio about 0.88 an iteration on a 20-bone chain reaching
+// for 90% of its length, 35 iterations to 1e-3); the curve starts it with the bending spread,
+// and the point passes then apply the cones. False (the points left alone) when the target is at
+// the base or the chain has fewer than two bones.
+bool arcFirstPass(Chain& c, glm::vec3 firstAxis) {
+    IkWorkspace& w = c.w;
+    const size_t n = c.active;
+    if (n < 2) return false;
+    glm::vec3 previous = firstAxis;
+    for (size_t first = 0; first + 1 < n; ++first) {
+        if (!arcFrom(c, first, previous)) return first > 0;
+        const glm::vec4 cone = w.limits[first];
+        if (!(w.length[first] > 0)) return true;
+        const glm::vec3 direction = (w.position[first + 1] - w.position[first]) / w.length[first];
+        if (!(cone.x > 0) || glm::dot(direction, previous) >= cone.x * cone.x - cone.y * cone.y)
+            return true;
+        previous = ontoCone(direction, previous, cone);
+        w.position[first + 1] = w.position[first] + w.length[first] * previous;
     }
     return true;
 }
@@ -825,14 +847,14 @@ IkResult solveIk(IkMethod method, const Rig& rig, std::span<const uint32_t> chai
             // iteration); turned into rotations when they reach, stop or run out, and if the
             // exact limits then leave the tip short, rotation iterations go on from there.
             bool points = reachable && !c.aimed;
+            // A target far from where the tip starts (a solve from rest, not a warm start
+            // following a moving target): arcFirstPass's curve first.
             bool first = true;
             const glm::vec3 firstAxis = glm::normalize(c.jointFrame(0) * kBoneAxis);
             result = iterate(
                 c, options, result,
                 [&] {
                     if (!points) return stepFabrik(c, reachable);
-                    // A target far from where the tip starts (a solve from rest, not a warm
-                    // start following a moving target): the curve first.
                     if (first && c.effectorError() > kArcStart * c.reach())
                         arcFirstPass(c, firstAxis);
                     first = false;
