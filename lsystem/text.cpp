@@ -11,10 +11,10 @@ namespace sylva::lsys {
 
 const std::vector<std::string>& atModuleNames() {
     static const std::vector<std::string> names = [] {
-        std::vector<std::string> n = {
-            "@M",  "@R",  "@v",  "@O",  "@o",  "@c",  "@bo", "@bc", "@Gs", "@Ge", "@Gc",
-            "@Gt", "@Gr", "@D",  "@Di", "@Dd", "@;",  "@,",  "@PS", "@PC", "@PD", "@!",
-            "@#",  "@Tx", "@Ts", "@T",  "@Td", "@Tp", "@Tf", "@L",  "@H",  "@S"};
+        std::vector<std::string> n = {"@M",  "@R",  "@v",  "@O",  "@o",  "@c", "@bo", "@bc",
+                                      "@Gs", "@Ge", "@Gc", "@Gt", "@Gr", "@D", "@Di", "@Dd",
+                                      "@;",  "@,",  "@PS", "@PC", "@PD", "@!", "@#",  "@Tx",
+                                      "@Ts", "@T",  "@Td", "@Tp", "@Tf", "@L", "@H",  "@S"};
         std::stable_sort(n.begin(), n.end(), [](const std::string& a, const std::string& b) {
             return a.size() > b.size();
         });
@@ -55,23 +55,28 @@ std::string formatNumber(double v) {
     return s;
 }
 
-void appendText(std::string& out, const LString& s, size_t begin, size_t end, const Grammar& g) {
+TextWriter::TextWriter(const Grammar& g) : g_(g) {
     // Which symbols can merge with a following one: only those need the check.
-    size_t longest = 3;  // @-names and ?X / ~X
-    for (const std::string& d : g.declaredModules) longest = std::max(longest, d.size());
-    std::vector<uint8_t> mayMerge(g.symbols.size(), 0);
+    for (const std::string& d : g.declaredModules) longest_ = std::max(longest_, d.size());
+    mayMerge_.assign(g.symbols.size(), 0);
     for (size_t i = 0; i < g.symbols.size(); ++i) {
         const std::string& n = g.symbols[i];
         bool m = n == "?" || n == "~" || n[0] == '@';
         for (const std::string& d : g.declaredModules)
             if (d.size() > n.size() && d.compare(0, n.size(), n) == 0) m = true;
-        mayMerge[i] = m ? 1 : 0;
+        mayMerge_[i] = m ? 1 : 0;
     }
+}
+
+void TextWriter::append(std::string& out, const LString& s, size_t begin, size_t end) const {
+    const Grammar& g = g_;
     for (size_t i = begin; i < end; ++i) {
         uint32_t id = s.sym[i];
         const std::string& name = id < g.symbols.size() ? g.symbols[id] : std::string("?");
-        if (name.size() == 1) out.push_back(name[0]);
-        else out += name;
+        if (name.size() == 1)
+            out.push_back(name[0]);
+        else
+            out += name;
         uint32_t pb = s.paramStart[i], pe = s.paramStart[i + 1];
         if (pb != pe) {
             out.push_back('(');
@@ -80,17 +85,22 @@ void appendText(std::string& out, const LString& s, size_t begin, size_t end, co
                 appendNumber(out, s.params[k]);
             }
             out.push_back(')');
-        } else if (id < mayMerge.size() && mayMerge[id] && i + 1 < end) {
-            // Look as far ahead as the longest name could reach: with only `Abc` declared,
-            // A b c must not be written "Abc".
+        } else if (id < mayMerge_.size() && mayMerge_[id] && i + 1 < s.size()) {
+            // Look as far ahead as the longest name could reach (past `end` too: the next
+            // range continues the text): with only `Abc` declared, A b c must not be written
+            // "Abc".
             std::string ahead;
-            for (size_t j = i + 1; j < end && ahead.size() < longest; ++j) {
+            for (size_t j = i + 1; j < s.size() && ahead.size() < longest_; ++j) {
                 ahead += g.symbols[s.sym[j]];
                 if (s.paramStart[j] != s.paramStart[j + 1]) break;  // '(' ends any name
             }
             if (wouldMerge(name, ahead, g)) out.push_back(' ');
         }
     }
+}
+
+void appendText(std::string& out, const LString& s, size_t begin, size_t end, const Grammar& g) {
+    TextWriter(g).append(out, s, begin, end);
 }
 
 std::string toText(const LString& s, const Grammar& g) {
@@ -105,6 +115,13 @@ void appendJson(std::string& out, const LString& s, size_t begin, size_t end, co
         if (i != begin) out.push_back(',');
         out += "{\"sym\":\"";
         for (char c : g.symbols[s.sym[i]]) {
+            if (static_cast<unsigned char>(c) < 0x20) {  // `module:` names may hold any byte
+                static const char kHex[] = "0123456789abcdef";
+                out += "\\u00";
+                out.push_back(kHex[(c >> 4) & 0xf]);
+                out.push_back(kHex[c & 0xf]);
+                continue;
+            }
             if (c == '"' || c == '\\') out.push_back('\\');
             out.push_back(c);
         }

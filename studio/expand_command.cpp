@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -59,8 +60,9 @@ void printStats(const lsys::Grammar& g, const lsys::Derivation& d, const lsys::L
     out += fmt::format("parse: {:.3f} ms\n", parseSeconds * 1e3);
     for (const lsys::StepStats& s : d.stats()) {
         double rate = s.seconds > 0 ? static_cast<double>(s.modules) / s.seconds / 1e6 : 0;
-        out += fmt::format("step {}: {:.3f} ms, {} modules, {} parameters, {} ({:.1f} M modules/s)\n",
-                           s.step, s.seconds * 1e3, s.modules, s.params, humanBytes(s.bytes), rate);
+        out +=
+            fmt::format("step {}: {:.3f} ms, {} modules, {} parameters, {} ({:.1f} M modules/s)\n",
+                        s.step, s.seconds * 1e3, s.modules, s.params, humanBytes(s.bytes), rate);
     }
     out += fmt::format("string memory: {} now ({:.2f} bytes per module), peak working set {}\n",
                        humanBytes(d.string().bytesUsed()),
@@ -103,11 +105,34 @@ int runExpand(const ExpandOptions& o) {
         return kExitRuntime;
     }
     bool json = o.format == "json";
-    std::string out;
+    // The output is written as it is made, a bounded piece at a time, so that it needs no
+    // memory beyond the piece (the strings themselves are what the limits count). Without
+    // --all-steps nothing is written before the whole derivation has succeeded; with it, each
+    // step's line is written when the step is done, and a later error ends the output there.
+    lsys::TextWriter text(g);
+    std::string piece;
+    bool writeFailed = false;
+    auto flush = [&] {
+        if (!writeFailed && !writeAll(piece)) writeFailed = true;
+        piece.clear();
+    };
     auto emit = [&](const lsys::LString& s) {
-        if (json) out += lsys::toJson(s, g);
-        else lsys::appendText(out, s, 0, s.size(), g);
-        out += '\n';
+        constexpr size_t kPieceModules = 4096;
+        constexpr size_t kPieceBytes = 1 << 20;
+        if (json) piece += '[';
+        for (size_t b = 0; b < s.size() && !writeFailed; b += kPieceModules) {
+            size_t e = std::min(s.size(), b + kPieceModules);
+            if (json) {
+                if (b > 0) piece += ',';
+                lsys::appendJson(piece, s, b, e, g);
+            } else {
+                text.append(piece, s, b, e);
+            }
+            if (piece.size() >= kPieceBytes) flush();
+        }
+        if (json) piece += ']';
+        piece += '\n';
+        flush();
     };
     auto shownString = [&](lsys::LString& holder) -> const lsys::LString* {
         if (!o.interpreted) return &d.value->string();
@@ -125,11 +150,16 @@ int runExpand(const ExpandOptions& o) {
         auto a = Clock::now();
         emit(s);
         outputSeconds += std::chrono::duration<double>(Clock::now() - a).count();
+        return !writeFailed;
+    };
+    auto cannotWrite = [] {
+        std::fputs("error: cannot write the output\n", stderr);
+        return kExitRuntime;
     };
     if (o.allSteps) {
         const lsys::LString* s = shownString(holder);
         if (!s) return kExitRuntime;
-        timedEmit(*s);
+        if (!timedEmit(*s)) return cannotWrite();
     }
     while (d.value->stepsDone() < d.value->stepsTotal()) {
         std::vector<lsys::Diagnostic> e = d.value->step();
@@ -140,7 +170,7 @@ int runExpand(const ExpandOptions& o) {
         if (o.allSteps) {
             const lsys::LString* s = shownString(holder);
             if (!s) return kExitRuntime;
-            timedEmit(*s);
+            if (!timedEmit(*s)) return cannotWrite();
         }
     }
     std::vector<lsys::Diagnostic> e = d.value->finish();
@@ -150,13 +180,9 @@ int runExpand(const ExpandOptions& o) {
     }
     const lsys::LString* last = shownString(holder);
     if (!last) return kExitRuntime;
-    if (!o.allSteps) timedEmit(*last);
+    if (!o.allSteps && !timedEmit(*last)) return cannotWrite();
     auto a = Clock::now();
-    // Nothing reaches standard output before the whole derivation has succeeded.
-    if (!writeAll(out) || std::fflush(stdout) != 0) {
-        std::fputs("error: cannot write the output\n", stderr);
-        return kExitRuntime;
-    }
+    if (std::fflush(stdout) != 0) return cannotWrite();
     outputSeconds += std::chrono::duration<double>(Clock::now() - a).count();
     if (o.stats)
         printStats(g, *d.value, *last, std::chrono::duration<double>(t1 - t0).count(),
@@ -174,8 +200,7 @@ void addExpandCommand(CLI::App& app, std::function<int()>& run) {
         ->check(CLI::Range(0, 1000000000));
     cmd->add_option("--seed", o->seed, "Random seed (overrides the grammar's 'seed:')")
         ->check(checkSeedOption);
-    cmd->add_option("--format", o->format, "Output format")
-        ->check(CLI::IsMember({"text", "json"}));
+    cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"text", "json"}));
     cmd->add_flag("--interpreted", o->interpreted,
                   "Write the string after the homomorphism (what the turtle reads)");
     cmd->add_flag("--all-steps", o->allSteps, "Write one line per step, from the axiom on");

@@ -478,5 +478,24 @@ TEST(Numbers, StochasticWeightsWhoseSumOverflowsStillChoose) {
     EXPECT_EQ(stochastic("1.5e308", "1.7e308"), stochastic("1.5", "1.7"));
 }
 
+// ---- text written in ranges ---------------------------------------------------------------
+
+TEST(TextWriter, RangesWriteWhatTheWholeStringWrites) {
+    // With `Abc` declared, A followed by b and c must be written "A bc" (b cannot merge with
+    // c into a declared name); a range that ends after A must still see b and c after it.
+    Result<Grammar> g = parseGrammarString("module: Abc\naxiom: A b c Abc\n", "text.lsys");
+    ASSERT_TRUE(g.ok()) << g.diagnostics[0].message;
+    const LString& s = g.value->axiom;
+    ASSERT_EQ(s.size(), 4u);
+    EXPECT_EQ(toText(s, *g.value), "A bcAbc");
+    TextWriter w(*g.value);
+    for (size_t cut = 0; cut <= s.size(); ++cut) {
+        std::string out;
+        w.append(out, s, 0, cut);
+        w.append(out, s, cut, s.size());
+        EXPECT_EQ(out, "A bcAbc") << "cut at " << cut;
+    }
+}
+
 }  // namespace
 }  // namespace sylva::lsys

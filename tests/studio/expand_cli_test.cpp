@@ -194,4 +194,54 @@ TEST_F(ExpandCli, SeedsThatDoNotFitIn64BitsAreRefused) {
     EXPECT_EQ(r.out, "F\n");
 }
 
+/// The "process peak resident memory" figure of --stats, in bytes (0 when absent).
+double peakResident(const std::string& err) {
+    const std::string key = "process peak resident memory: ";
+    size_t at = err.find(key);
+    if (at == std::string::npos) return 0;
+    double v = std::atof(err.c_str() + at + key.size());
+    std::string unit = err.substr(err.find(' ', at + key.size()) + 1, 3);
+    if (unit == "GiB") return v * (1 << 30);
+    if (unit == "MiB") return v * (1 << 20);
+    if (unit == "KiB") return v * (1 << 10);
+    return v;
+}
+
+TEST_F(ExpandCli, AllStepsOutputIsStreamedNotHeldInMemory) {
+    // A --> AF for 20,000 steps: the lines add up to 200 million characters (about 190 MiB),
+    // which the output once held in one string. Streamed, writing them costs no more memory
+    // than deriving the last string alone (16 MiB is far below 190 MiB and far above noise).
+    const std::string file = write("af.lsys", "axiom: A\nA --> AF\n");
+    const RunResult all = sylva({"expand", file, "-n", "20000", "--all-steps", "--stats"});
+    ASSERT_EQ(all.exitCode, 0) << all.err;
+    const RunResult last = sylva({"expand", file, "-n", "20000", "--stats"});
+    ASSERT_EQ(last.exitCode, 0) << last.err;
+    const std::vector<std::string> got = lines(all.out);
+    ASSERT_EQ(got.size(), 20001u);
+    EXPECT_EQ(got[0], "A");
+    EXPECT_EQ(got[3], "AFFF");
+    EXPECT_EQ(got[20000], "A" + std::string(20000, 'F'));
+    EXPECT_EQ(last.out, got[20000] + "\n");
+    ASSERT_GT(peakResident(all.err), 0) << all.err;
+    EXPECT_LT(peakResident(all.err) - peakResident(last.err), 16.0 * (1 << 20))
+        << all.err << "\n" << last.err;
+}
+
+TEST_F(ExpandCli, JsonOutputIsStreamedNotHeldInMemory) {
+    // F --> FF for 22 steps: 4,194,304 modules, 8 bytes each in the string, and 30 bytes each
+    // as JSON (`{"sym":"F","params":[]},`, 120 MiB), which is written in pieces.
+    const std::string file = write("ff.lsys", "axiom: F\nF --> FF\n");
+    const RunResult json = sylva({"expand", file, "-n", "22", "--format", "json", "--stats"});
+    ASSERT_EQ(json.exitCode, 0) << json.err;
+    const RunResult text = sylva({"expand", file, "-n", "22", "--stats"});
+    ASSERT_EQ(text.exitCode, 0) << text.err;
+    const std::string module = "{\"sym\":\"F\",\"params\":[]}";
+    EXPECT_EQ(json.out.size(), 2 + 4194304 * module.size() + 4194303 + 1);
+    EXPECT_EQ(json.out.substr(0, 1 + 2 * module.size() + 2), "[" + module + "," + module + ",");
+    EXPECT_EQ(json.out.substr(json.out.size() - module.size() - 2), module + "]\n");
+    EXPECT_EQ(text.out, std::string(4194304, 'F') + "\n");
+    EXPECT_LT(peakResident(json.err) - peakResident(text.err), 16.0 * (1 << 20))
+        << json.err << "\n" << text.err;
+}
+
 }  // namespace
