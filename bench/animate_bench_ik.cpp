@@ -11,6 +11,10 @@
 ///   - BM_IkNoLimits/<method>/<bones>/<tolerance exponent>: FABRIK and DLS without limits.
 ///   - BM_IkFarTargets/<method>: the 20-bone chain, targets beyond 90% of full reach (where CCD
 ///     and the Jacobian transpose are slow).
+///   - BM_IkFollow/<method>: the 20-bone chain (one radius), warm-started: each solve starts from
+///     the last one's pose, the target moving 0.01 a solve around a circle of radius 0.5 about a
+///     point 0.6 below the rest tip (a tip following a moving target; FABRIK's closed-form curve,
+///     used when the tip starts over 3% of the reach away, never enters).
 /// The chain: bones of length 3 / n (reach 3), a rest bend of 0.05 rad a joint, limits: swing
 /// 45 degrees, twist 20 degrees. Iteration cap 500 (FiniteDifference 2000).
 
@@ -131,6 +135,41 @@ void BM_IkNoLimits(benchmark::State& state) {
     state.SetLabel(animate::ikMethodName(IkMethod(state.range(0))));
 }
 
+void BM_IkFollow(benchmark::State& state) {
+    const IkMethod method = IkMethod(state.range(0));
+    const int bones = 20;
+    const animate::Rig rig = benchChain(bones, false);
+    std::vector<uint32_t> chain(static_cast<size_t>(bones), 0u);
+    for (int k = 0; k < bones; ++k) chain[size_t(k)] = uint32_t(k);
+    const glm::vec3 center =
+        animate::chainTip(rig, animate::Pose::identity(rig.size()), chain) - glm::vec3(0, 0.6f, 0);
+    const float radius = 0.5f;
+    const int frames = int(2 * kPi * radius / 0.01f);
+    auto targetAt = [&](int f) {
+        const float a = 2 * kPi * float(f) / float(frames);
+        return center + radius * glm::vec3(std::cos(a), 0, std::sin(a));
+    };
+    animate::IkOptions options;
+    options.maxIterations = method == IkMethod::FiniteDifference ? 2000 : 500;
+    animate::IkWorkspace work;
+    animate::Pose pose = animate::Pose::identity(rig.size());
+    animate::solveIk(method, rig, chain, {targetAt(0), {}}, options, pose, work);
+    int frame = 1;
+    double iterations = 0, reached = 0, solves = 0;
+    for (auto _ : state) {
+        const animate::IkResult r =
+            animate::solveIk(method, rig, chain, {targetAt(frame), {}}, options, pose, work);
+        benchmark::DoNotOptimize(pose.rotation.data());
+        frame = (frame + 1) % frames;
+        iterations += r.iterations;
+        solves += 1;
+        reached += r.status == animate::IkStatus::Reached ? 1 : 0;
+    }
+    state.counters["iters"] = iterations / solves;
+    state.counters["reached"] = reached / solves;
+    state.SetLabel(animate::ikMethodName(method));
+}
+
 void ikArgs(benchmark::internal::Benchmark* b) {
     for (int method = 0; method < 5; ++method) {
         b->Args({method, 20, 3, 0});
@@ -149,3 +188,4 @@ BENCHMARK(BM_IkNoLimits)
     ->Args({3, 10, 2})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IkFarTargets)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IkFollow)->Arg(4)->Arg(3)->Unit(benchmark::kMicrosecond);
