@@ -469,10 +469,12 @@ void stepFabrikPoints(Chain& c, glm::vec3 firstAxis) {
         glm::vec3 direction = (-1 / std::sqrt(len2)) * back;
         const float m = w.mobility[k];
         if (m < 1) {
-            const glm::vec3 was = (1 / w.length[k]) * (w.position[k + 1] - w.position[k]);
-            const glm::vec3 blend = was + m * (direction - was);
+            // (1 - m) was + m direction, was the bone's old direction, scaled by its length (it
+            // is normalised anyway): no division by the length.
+            const glm::vec3 blend =
+                (1 - m) * (w.position[k + 1] - w.position[k]) + (m * w.length[k]) * direction;
             const float bl2 = glm::dot(blend, blend);
-            if (bl2 > 1e-12f) direction = (1 / std::sqrt(bl2)) * blend;
+            if (bl2 > 1e-12f * w.length[k] * w.length[k]) direction = (1 / std::sqrt(bl2)) * blend;
         }
         if (hasAfter) {
             const glm::vec4 cone = w.limits[k + 1];
