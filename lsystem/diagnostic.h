@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -18,14 +19,24 @@ struct SourceLoc {
 
 /// One error, resolved to printable form: file name, position, message and the offending line.
 struct Diagnostic {
-    std::string file;      ///< path as the user named it; empty when no file is involved
-    uint32_t line = 0;     ///< 1-based; 0 when the error has no position
-    uint32_t col = 0;      ///< 1-based
-    std::string message;   ///< what is wrong, without the "error:" prefix
-    std::string lineText;  ///< the source line, for the caret display; may be empty
+    std::string file;           ///< path as the user named it; empty when no file is involved
+    uint32_t line = 0;          ///< 1-based; 0 when the error has no position
+    uint32_t col = 0;           ///< 1-based
+    std::string message;        ///< what is wrong, without the "error:" prefix
+    std::string lineText;       ///< the source line, for the caret display; may be empty; a long
+                                ///< line is kept only around the column (see lineTextCol)
+    uint32_t lineTextCol = 1;   ///< the column of lineText's first byte
+    bool lineTextMore = false;  ///< the line goes on past the end of lineText
 };
 
-/// Formats `file:line:col: error: message`, then the line and a caret under the column.
+/// Keeps only the part of a long source line around byte column `col` (1-based) in
+/// d.lineText, setting lineTextCol and lineTextMore; whole UTF-8 characters are kept.
+void setLineText(Diagnostic& d, std::string_view line);
+
+/// Formats `file:line:col: error: message`, then the line and a caret under the column. The
+/// line is clipped around the column (`...` marks what is left out), and bytes that are not
+/// printable (control bytes, NUL, bytes of no UTF-8 character) show as \xHH, in the message
+/// too, which is cut after a few hundred bytes.
 std::string formatDiagnostic(const Diagnostic& d);
 
 /// A value or the diagnostics that prevented it. A library never prints or exits.

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "lsystem/chars.h"
 #include "lsystem/limits.h"
 #include "lsystem/vm.h"
 
@@ -41,10 +42,6 @@ const BuiltinInfo* findBuiltin(std::string_view name) {
         if (name == b.name) return &b;
     return nullptr;
 }
-
-bool isIdentStart(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
-bool isIdentChar(char c) { return isIdentStart(c) || (c >= '0' && c <= '9'); }
-bool isDigit(char c) { return c >= '0' && c <= '9'; }
 
 enum class TokKind { Number, Ident, Punct, String, End, Bad };
 
@@ -153,8 +150,8 @@ class Lexer {
             return;
         }
         tok_.kind = TokKind::Bad;
-        tok_.text = std::string_view(s).substr(b, 1);
-        pos_ += 1;
+        tok_.text = characterAt(std::string_view(s).substr(0, span_.end), b);
+        pos_ += tok_.text.size();
     }
 
     Span span_;

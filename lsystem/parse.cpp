@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "lsystem/chars.h"
 #include "lsystem/expr.h"
 #include "lsystem/source.h"
 #include "lsystem/symbols.h"
@@ -23,8 +24,6 @@ int64_t Grammar::symbolId(const std::string& name) const {
 namespace {
 
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
-bool isIdentStart(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
-bool isIdentChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
 
 struct Keyword {
     const char* text;  // canonical spelling; the first letter may be either case
@@ -192,7 +191,7 @@ class Parser {
         if (isKeywordStatement(f)) return false;
         // `words:` starts a statement (perhaps a misspelt one), never a continuation.
         size_t w = f;
-        while (w < e && (std::isalpha(static_cast<unsigned char>(t[w])) || t[w] == ' ')) ++w;
+        while (w < e && (isLetter(t[w]) || t[w] == ' ')) ++w;
         if (w > f + 1 && w < e && t[w] == ':') return false;
         return !hasArrow || !lineArrow;
     }
@@ -384,7 +383,7 @@ class Parser {
                 } else if (c == '*') {
                     error(i, "'*' (empty successor) must stand alone");
                 } else {
-                    error(i, fmt::format("'{}' is not a module symbol", c));
+                    error(i, fmt::format("'{}' is not a module symbol", characterAt(t, i)));
                 }
                 return false;
             }
@@ -479,7 +478,7 @@ class Parser {
                 else if (t[i] == '(')
                     error(i, "parameters without a module");
                 else
-                    error(i, fmt::format("'{}' is not a module symbol", t[i]));
+                    error(i, fmt::format("'{}' is not a module symbol", characterAt(t, i)));
                 return false;
             }
             std::string name(view(i, i + len));
@@ -815,7 +814,7 @@ class Parser {
         trim(hb, he);
         std::string head(view(hb, he));
         bool wordy = !head.empty() && std::all_of(head.begin(), head.end(), [](char c) {
-            return std::isalpha(static_cast<unsigned char>(c)) || c == ' ' || c == '\t';
+            return isLetter(c) || c == ' ' || c == '\t';
         });
         // Suggestions ignore case (`AXIOM:` -> `axiom`), though keywords only allow it on
         // the first letter.

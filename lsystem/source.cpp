@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "lsystem/chars.h"
 #include "lsystem/limits.h"
 
 namespace sylva::lsys {
@@ -24,7 +25,7 @@ void DiagnosticSink::error(SourceLoc loc, std::string message) {
         d.file = f.path;
         d.line = loc.line;
         d.col = loc.col;
-        if (loc.line >= 1 && loc.line <= f.lines.size()) d.lineText = f.lines[loc.line - 1];
+        if (loc.line >= 1 && loc.line <= f.lines.size()) setLineText(d, f.lines[loc.line - 1]);
     }
     diagnostics_.push_back(std::move(d));
 }
@@ -53,10 +54,6 @@ size_t editDistance(std::string_view a, std::string_view b) {
 }
 
 namespace {
-
-bool isIdentStart(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
-bool isIdentChar(char c) { return isIdentStart(c) || (c >= '0' && c <= '9'); }
-bool isDigit(char c) { return c >= '0' && c <= '9'; }
 
 /// Text with the origin of each character.
 /// Text being expanded, with where its characters came from: a location per character (a

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "lsystem/chars.h"
 #include "lsystem/symbols.h"
 
 namespace sylva::lsys {
@@ -38,7 +39,7 @@ bool wouldMerge(const std::string& name, const std::string& next, const Grammar&
     if (next.empty()) return false;
     if (name == "?" && std::string_view("PHLUE").find(next[0]) != std::string_view::npos)
         return true;
-    if (name == "~" && std::isalnum(static_cast<unsigned char>(next[0]))) return true;
+    if (name == "~" && isIdentChar(next[0])) return true;  // as the parser reads `~x`
     std::string joined = name + next;
     auto longer = [&](const std::string& c) {
         return c.size() > name.size() && joined.compare(0, c.size(), c) == 0;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -190,6 +191,22 @@ int runExpand(const ExpandOptions& o) {
     return kExitOk;
 }
 
+/// A validator for counts that must be 1 or more, with a message that says so in words
+/// (CLI::PositiveNumber's prints the range up to the largest double, 309 digits).
+CLI::Validator wholeNumberFrom1(const std::string& option, uint64_t largest = UINT64_MAX) {
+    return CLI::Validator(
+        [option, largest](std::string& text) -> std::string {
+            uint64_t v = 0;
+            auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+            if (ec == std::errc() && end == text.data() + text.size() && v >= 1 && v <= largest &&
+                std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                return {};
+            return fmt::format("{} must be a whole number from 1 to {}, found '{}'", option,
+                               largest, text);
+        },
+        "NUMBER >= 1");
+}
+
 }  // namespace
 
 void addExpandCommand(CLI::App& app, std::function<int()>& run) {
@@ -208,10 +225,10 @@ void addExpandCommand(CLI::App& app, std::function<int()>& run) {
                   "Write length, symbol counts, time per step and memory to standard error");
     cmd->add_option("--max-modules", o->maxModules,
                     "Stop with an error if the string would exceed this many modules")
-        ->check(CLI::PositiveNumber);
+        ->check(wholeNumberFrom1("--max-modules"));
     cmd->add_option("--max-memory", o->maxMemoryMiB,
                     "Memory limit for the string in MiB (default: 60% of available memory)")
-        ->check(CLI::PositiveNumber);
+        ->check(wholeNumberFrom1("--max-memory", (uint64_t{1} << 44) - 1));  // MiB in 64 bits
     cmd->add_option("--threads", o->threads, "Worker threads (0: all cores; same result)");
     cmd->add_option("--max-loops", o->maxLoops,
                     "Loop iterations all statement blocks of one derivation step may take "

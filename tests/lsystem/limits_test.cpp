@@ -497,5 +497,69 @@ TEST(TextWriter, RangesWriteWhatTheWholeStringWrites) {
     }
 }
 
+// ---- messages: what reaches the terminal ---------------------------------------------------
+
+Diagnostic onlyError(const std::string& text) {
+    Result<Grammar> r = parseGrammarString(text, "msg.lsys");
+    EXPECT_EQ(r.diagnostics.size(), 1u);
+    return r.diagnostics.empty() ? Diagnostic{} : r.diagnostics[0];
+}
+
+TEST(Messages, LongLinesAreClippedAroundTheCaret) {
+    // A 2 MB axiom with an undefined name at its end: "axiom: " (7) + 2,000,000 F + "F(" puts
+    // q at column 2,000,010.
+    std::string text = "axiom: " + std::string(2000000, 'F') + "F(q)\n";
+    Diagnostic d = onlyError(text);
+    EXPECT_EQ(d.col, 2000010u);
+    EXPECT_LT(d.lineText.size(), 200u);  // not 2 MB kept per error
+    std::string shown = formatDiagnostic(d);
+    EXPECT_LT(shown.size(), 400u);
+    // The line is shown from 80 bytes before the column ("..." then 79 F and "("), then "q)".
+    EXPECT_NE(shown.find("\n  ..." + std::string(79, 'F') + "(q)\n"), std::string::npos) << shown;
+    // The caret stands under q: two spaces, three for "...", 80 for the bytes before it.
+    EXPECT_NE(shown.find("\n" + std::string(2 + 3 + 80, ' ') + "^\n"), std::string::npos) << shown;
+}
+
+TEST(Messages, ControlBytesAndNulAreEscaped) {
+    Diagnostic d = onlyError(std::string("axiom: F\x01G\n"));
+    EXPECT_EQ(formatDiagnostic(d),
+              "msg.lsys:1:9: error: '\\x01' is not a module symbol\n"
+              "  axiom: F\\x01G\n"
+              "          ^\n");
+    d = onlyError(std::string("axiom: F\0G\n", 11));
+    EXPECT_EQ(formatDiagnostic(d),
+              "msg.lsys:1:9: error: '\\x00' is not a module symbol\n"
+              "  axiom: F\\x00G\n"
+              "          ^\n");
+    // The escape's four columns move a caret after it by three: q is at byte column 12
+    // ("axiom: " 7, ESC, " F("), shown after "  ", "axiom: ", "\x1B" and " F(".
+    d = onlyError(std::string("axiom: \x1b F(q)\n"));
+    EXPECT_EQ(d.col, 8u);  // the escape character is reported first, and stops the axiom
+    EXPECT_NE(formatDiagnostic(d).find("'\\x1B' is not a module symbol"), std::string::npos)
+        << formatDiagnostic(d);
+    Diagnostic late;
+    late.file = "x.lsys";
+    late.line = 1;
+    late.col = 12;
+    late.message = "m";
+    setLineText(late, "axiom: \x1b F(q)");
+    EXPECT_EQ(formatDiagnostic(late), "x.lsys:1:12: error: m\n  axiom: \\x1B F(q)\n" +
+                                          std::string(2 + 7 + 4 + 3, ' ') + "^\n");
+}
+
+TEST(Messages, NonAsciiCharactersAreReportedWhole) {
+    Diagnostic d = onlyError("axiom: F\xc3\x84\n");  // F then U+00C4 (Ä) in UTF-8
+    EXPECT_EQ(formatDiagnostic(d),
+              "msg.lsys:1:9: error: '\xc3\x84' is not a module symbol\n"
+              "  axiom: F\xc3\x84\n"
+              "          ^\n");
+    // A byte that starts no character is shown as its value.
+    d = onlyError("axiom: F\xc3G\n");
+    EXPECT_EQ(formatDiagnostic(d),
+              "msg.lsys:1:9: error: '\\xC3' is not a module symbol\n"
+              "  axiom: F\\xC3G\n"
+              "          ^\n");
+}
+
 }  // namespace
 }  // namespace sylva::lsys

@@ -244,4 +244,33 @@ TEST_F(ExpandCli, JsonOutputIsStreamedNotHeldInMemory) {
         << json.err << "\n" << text.err;
 }
 
+TEST_F(ExpandCli, CountOptionsOfZeroSayTheirRangeInWords) {
+    const std::string file = write("f.lsys", "axiom: F\n");
+    RunResult r = sylva({"expand", file, "--max-memory", "0"});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_NE(r.err.find("--max-memory must be a whole number from 1 to 17592186044415, found "
+                         "'0'"),
+              std::string::npos)
+        << r.err;
+    EXPECT_LT(r.err.size(), 300u) << r.err;
+    r = sylva({"expand", file, "--max-modules", "0"});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_NE(r.err.find("--max-modules must be a whole number from 1 to 18446744073709551615, "
+                         "found '0'"),
+              std::string::npos)
+        << r.err;
+}
+
+TEST_F(ExpandCli, ErrorLinesAreClippedAndEscaped) {
+    // A 10 MB line with an error at its end gives a short message, not 10 MB on stderr.
+    const std::string file =
+        write("long.lsys", "axiom: " + std::string(10000000, 'F') + "F(q)\x01\n");
+    const RunResult r = sylva({"expand", file});
+    EXPECT_EQ(r.exitCode, 2);
+    EXPECT_LT(r.err.size(), 1000u);
+    EXPECT_NE(r.err.find(file + ":1:10000010: error: undefined name 'q'"), std::string::npos)
+        << r.err.substr(0, 500);
+    EXPECT_EQ(r.err.find('\x01'), std::string::npos);
+}
+
 }  // namespace
