@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <string>
+
 #include "lsystem/derive.h"
 #include "lsystem/parse.h"
 #include "lsystem/text.h"
@@ -29,9 +32,32 @@ TEST(Regression, ChosenStochasticProductionRunsItsStatementsOnce) {
     EXPECT_EQ(toText(*s.value, g), "B(1)B(2)B(3)");
 }
 
+// SplitMix64's finaliser (Steele, Lea, Flood, "Fast splittable pseudorandom number
+// generators", OOPSLA 2014), written out here from the paper's constants, not taken from vm.h.
+uint64_t splitMix64(uint64_t z) {
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+// The k-th number (k = 1, 2, ...) that production `production`'s statements draw with ran(1)
+// for module `index` in step `step`, as docs/grammar.md ("Randomness and determinism") and
+// lsystem/vm.h document the stream: key = mix(mix(mix(seed ^ phase << 56) ^ step) ^ index)
+// ^ mix(production + 1) (phase 0 for productions), the k-th draw is the top 53 bits of
+// mix(key ^ mix(k)) over 2^53.
+double documentedRan(uint64_t seed, uint64_t step, uint64_t index, uint64_t production, int k) {
+    uint64_t key =
+        splitMix64(splitMix64(splitMix64(seed) ^ step) ^ index) ^ splitMix64(production + 1);
+    uint64_t bits = splitMix64(key ^ splitMix64(static_cast<uint64_t>(k)));
+    return static_cast<double>(bits >> 11) * 0x1.0p-53;
+}
+
 TEST(Regression, ChosenStochasticProductionKeepsItsLocals) {
     // The successor must see the locals computed when the production was tested, including
-    // random ones: two calls of ran() in one module give two different numbers, both in [0,1).
+    // random ones: x and y are the first and second draws of the chosen production's stream
+    // for module 0 in step 1 (a second evaluation, or lost locals, would give other numbers
+    // or zeros). Whichever production is chosen, its successor's parameters are known exactly.
     Grammar g = grammarOf(
         "seed: 3\n"
         "axiom: A\n"
@@ -42,11 +68,14 @@ TEST(Regression, ChosenStochasticProductionKeepsItsLocals) {
     Result<LString> s = derive(g, o);
     ASSERT_TRUE(s.ok());
     ASSERT_EQ(s.value->size(), 1u);
-    double x = s.value->params[0], y = s.value->params[1];
-    EXPECT_GE(x, 0.0);
-    EXPECT_LT(x, 1.0);
-    EXPECT_GE(y, 0.0);
-    EXPECT_LT(y, 1.0);
+    ASSERT_EQ(s.value->params.size(), 2u);
+    const std::string& sym = g.symbols[s.value->sym[0]];
+    ASSERT_TRUE(sym == "B" || sym == "C") << sym;
+    uint64_t production = sym == "B" ? 0 : 1;
+    double x = documentedRan(3, 1, 0, production, 1);
+    double y = documentedRan(3, 1, 0, production, 2);
+    EXPECT_EQ(s.value->params[0], x);
+    EXPECT_EQ(s.value->params[1], y);
     EXPECT_NE(x, y);
 }
 
