@@ -235,6 +235,7 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
         const JointLimits& limits = rig.limits[chain[k]];
         const float nextSwing = k + 1 < n ? rig.limits[chain[k + 1]].swing : kPi;
         const float offsetLength = glm::length(w.offset[k]);
+        w.length[k] = w.scale[k] * offsetLength;
         const float bendCos =
             offsetLength > 0 ? glm::dot(w.childAxis[k], w.offset[k]) / offsetLength : 1.0f;
         const glm::vec4 key(limits.swing, limits.twist, nextSwing, bendCos);
@@ -245,7 +246,6 @@ bool load(const Rig& rig, std::span<const uint32_t> chain, const Pose& pose,
         const float bend = std::acos(std::clamp(bendCos, -1.0f, 1.0f));
         w.coneSafe[k] = nextSwing >= kPi ? -2.0f : std::cos(std::max(0.0f, nextSwing - bend));
     }
-    for (size_t k = 0; k < n; ++k) w.length[k] = w.scale[k] * glm::length(w.offset[k]);
     return true;
 }
 
