@@ -13,7 +13,8 @@
 /// - JacobianTranspose: the gradient by calculation, step length after Buss 2004.
 /// - DampedLeastSquares: the damped pseudoinverse of the Jacobian (Buss 2004).
 /// - Fabrik: forward and backward reaching (Aristidou & Lasenby 2011), on points with the limits
-///   as cones, then on rotations with the exact limits when the points leave the tip short.
+///   as cones (started from a closed-form curve when the target is far from the tip), then on
+///   rotations with the exact limits when the points leave the tip short.
 ///
 /// Every joint is a ball joint: three rotational degrees of freedom about its base. After each
 /// change a joint's rotation is projected onto its limits (swing-twist about the bone's +Y). A
