@@ -115,7 +115,7 @@ dvec3 growthRatio(const turtle::Organs& from, size_t m, const turtle::Organs& to
             return dvec3(ratio(a.x, b.x), ratio(a.y, b.y), ratio(a.z, b.z));
         case turtle::OrganKind::Polygon: {
             // Uniform: the ratio of the polygons' RMS radii about their centroids (the shape
-            // of step k+1's polygon is kept; see docs/animation-growth.md).
+            // of step k+1's polygon is kept; see docs/animation.md).
             auto rms = [](const turtle::Organs& g, size_t i) {
                 const uint32_t b0 = g.vertexStart[i], b1 = g.vertexStart[i + 1];
                 if (b1 <= b0) return 0.0;

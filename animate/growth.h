@@ -8,7 +8,7 @@
 /// at zero length at their attachment point, organs new in the step at zero size, so the tube
 /// cage and its refinement are built once per step and a frame only recomputes positions
 /// (interpolated skeleton -> turtle::buildTubes -> turtle::applyStencils -> refinedNormals,
-/// organs moved and scaled with their bones). docs/animation-growth.md has the details and the
+/// organs moved and scaled with their bones). docs/animation.md has the details and the
 /// limits.
 
 #include <cstddef>

@@ -6,7 +6,7 @@
 /// translations and scales stay as they are), honours the rig's joint limits and stiffness, and
 /// stops at a tolerance, when it stops making progress, or at an iteration cap.
 ///
-/// The solvers (docs/animation-ik.md has the details and the sources):
+/// The solvers (docs/animation.md has the details and the sources):
 /// - FiniteDifference: gradient descent on the squared tip-to-target distance, the gradient
 ///   measured by central differences of forward kinematics per joint angle; the baseline.
 /// - Ccd: cyclic coordinate descent (Wang & Chen 1991), one joint at a time from the tip.
@@ -72,7 +72,7 @@ struct IkOptions {
     /// A target beyond the chain's reach is answered in closed form by every solver, as FABRIK
     /// does: each bone, from the base up, pointed at the target (within limits). False lets the
     /// iterative solvers run on it (the Jacobian transpose and DLS then stall bent; see
-    /// docs/animation-ik.md); FABRIK always straightens.
+    /// docs/animation.md); FABRIK always straightens.
     bool straightenUnreachable = true;
 };
 

@@ -7,7 +7,7 @@
 /// (smooth noise: a sum of three sines with seeded frequencies and phases), and a sway per
 /// bone whose phase varies with its position along the wind and its branching order and whose
 /// frequency rises with the order; tip bones, which carry the leaves (organs follow their
-/// bone), flutter at `flutter` times the frequency. docs/animation-wind.md has the formulas.
+/// bone), flutter at `flutter` times the frequency. docs/animation.md has the formulas.
 ///
 ///   x_b(t) = strength * reach_b * G(t) * (1 + turbulence * sin(2 pi f_b t + phi_b))
 ///   D_b(t) = c_b tanh(x_b(t) / c_b),  c_b = min(maxBend, foldFraction * alpha_b)
