@@ -89,8 +89,12 @@ PlantBuild buildPlant(const PlantRequest& o, StageTimes* times) {
 
     lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, g, interpretOptions);
     if (!plant.ok()) {
-        for (lsys::Diagnostic& e : plant.diagnostics)
+        for (lsys::Diagnostic& e : plant.diagnostics) {
             if (e.file.empty()) e.file = name;
+            if (e.message.find("the segment limit") != std::string::npos)
+                e.message += fmt::format("; here {} = --max-triangles {} / (2 x --sides {})",
+                                         interpretOptions.maxSegments, o.maxTriangles, o.sides);
+        }
         printDiagnostics(plant.diagnostics);
         return fail(kExitRuntime);
     }
