@@ -48,6 +48,10 @@ extern "C" void onSignal(int sig) {
 
 void catchInterrupts(const std::string& output) {
     gOutput = output;
+    // A second call (render learns its output's name from the scene file) renames only.
+    static bool installed = false;
+    if (installed) return;
+    installed = true;
     sem_init(&gWake, 0, 0);
     std::thread([] {
         while (sem_wait(&gWake) != 0) {

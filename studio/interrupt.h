@@ -11,7 +11,8 @@
 namespace sylva::studio {
 
 /// Installs the handlers and the watchdog; `output` names the file in the message
-/// ("OUTPUT: error: interrupted by SIGINT; nothing written").
+/// ("OUTPUT: error: interrupted by SIGINT; nothing written"). Calling it again changes the
+/// name only.
 void catchInterrupts(const std::string& output);
 
 /// True once SIGINT or SIGTERM has arrived.
