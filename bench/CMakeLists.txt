@@ -20,14 +20,15 @@ endif()
 # an instanced forest (issue 4, section 6); a plain program printing a summary, run by hand.
 # It reads the renderer's private Embree side (render/embree_scene.h) to trace the same scene
 # with Embree alone, so it links Embree and TBB itself.
-if(TARGET sylva_render)
+if(TARGET sylva_render AND TARGET sylva_studio)
     find_package(embree 3 REQUIRED)
     find_package(TBB REQUIRED)
     add_executable(render_bench
         render_bench.cpp
     )
-    target_link_libraries(render_bench PRIVATE sylva_render sylva_turtle sylva_lsystem embree
-                          TBB::tbb)
+    # sylva_studio: the plant is built by the program's own pipeline (studio/plant_build.h).
+    target_link_libraries(render_bench PRIVATE sylva_studio sylva_render sylva_turtle
+                          sylva_lsystem embree TBB::tbb)
     target_compile_definitions(render_bench PRIVATE
         SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples")
 endif()

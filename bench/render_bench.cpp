@@ -45,6 +45,7 @@
 #include "render/image.h"
 #include "render/render.h"
 #include "render/scene.h"
+#include "studio/plant_build.h"
 #include "turtle/export_gltf.h"
 #include "turtle/export_obj.h"
 #include "turtle/organs.h"
@@ -57,6 +58,7 @@ namespace {
 namespace render = sylva::render;
 namespace turtle = sylva::turtle;
 namespace lsys = sylva::lsys;
+namespace studio = sylva::studio;
 using render::Vec3;
 using Clock = std::chrono::steady_clock;
 
@@ -199,7 +201,7 @@ std::string fmtRange(const Range& r, double scale = 1, const char* f = "%.2f") {
     return std::string(a) + " (" + b + "-" + c + ")";
 }
 
-// ---- the plant, built as a user's plant is -----------------------------------------------------
+// ---- the plant, built by the program's own pipeline (studio/plant_build.h) ---------------------
 struct BuiltPlant {
     turtle::Plant plant;
     turtle::SkinnedMesh mesh;
@@ -209,31 +211,17 @@ struct BuiltPlant {
 
 BuiltPlant buildPlant(const std::string& file, std::optional<int> steps) {
     const auto t0 = Clock::now();
-    lsys::Result<lsys::Grammar> g = lsys::parseGrammarFile(file);
-    dieOn(g.diagnostics, "cannot parse " + file);
-    lsys::DeriveOptions opt;
-    opt.steps = steps;
-    turtle::InterpretOptions io;
-    opt.queryHook = turtle::makeQueryHook(*g.value, io);
-    lsys::Result<lsys::Derivation> d = lsys::Derivation::begin(*g.value, opt);
-    dieOn(d.diagnostics, "cannot derive " + file);
-    while (d.value->stepsDone() < d.value->stepsTotal()) dieOn(d.value->step(), "derivation");
-    dieOn(d.value->finish(), "derivation");
-    lsys::Result<lsys::LString> s = d.value->interpreted();
-    dieOn(s.diagnostics, "homomorphism");
-    lsys::Result<turtle::Plant> plant = turtle::interpret(*s.value, *g.value, io);
-    dieOn(plant.diagnostics, "interpretation");
-    turtle::Cage cage = turtle::buildTubes(*plant.value);
-    turtle::SkinnedMesh organs = turtle::buildOrgans(*plant.value);
+    studio::PlantRequest request;
+    request.file = file;
+    request.steps = steps;
+    request.errorPath = file;
+    request.maxTriangles = UINT64_MAX;  // the bench's plants are chosen for their size
+    studio::PlantBuild build = studio::buildPlant(request);  // prints its own errors
+    if (!build.built) std::exit(1);
     BuiltPlant b;
-    if (cage.faceCount() > 0) {
-        lsys::Result<turtle::Refinement> r = turtle::buildRefinement(cage, 2);
-        dieOn(r.diagnostics, "refinement");
-        b.mesh = turtle::refine(cage, *r.value);
-    }
-    b.organTriangleStart = b.mesh.triangleCount();
-    turtle::appendMesh(b.mesh, organs);
-    b.plant = std::move(*plant.value);
+    b.plant = std::move(build.built->plant);
+    b.mesh = std::move(build.built->mesh);
+    b.organTriangleStart = build.built->organTriangleStart;
     b.seconds = since(t0);
     return b;
 }
