@@ -1,8 +1,16 @@
 # libFuzzer targets (clang only). Configured by scripts/fuzz.sh with -DSYLVA_FUZZ=ON; the root
 # CMakeLists.txt then instruments every library with -fsanitize=fuzzer-no-link,address,undefined.
+#   grammar_fuzz  grammar text: preprocess, parse, derive, homomorphism, text and JSON output
+#   turtle_fuzz   grammar text: parse, derive with the turtle's query hook, interpret (sylva_turtle)
+# There is no scene-file (TOML) target: studio's scene reader (studio/scene_file.cpp) is part of
+# sylva_studio, whose header includes render/ and which links sylva_render (Embree,
+# OpenImageIO) publicly, so it cannot be linked without the renderer.
 
-add_executable(grammar_fuzz grammar_fuzz.cpp)
+foreach(target grammar_fuzz turtle_fuzz)
+    add_executable(${target} ${target}.cpp)
+    # -fsanitize=fuzzer links libFuzzer's main(); the sanitizers come from the root's fuzz block.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+endforeach()
 target_link_libraries(grammar_fuzz PRIVATE sylva_lsystem)
-# -fsanitize=fuzzer links libFuzzer's main(); the sanitizers come from the root's fuzz block.
-target_compile_options(grammar_fuzz PRIVATE -fsanitize=fuzzer)
-target_link_options(grammar_fuzz PRIVATE -fsanitize=fuzzer)
+target_link_libraries(turtle_fuzz PRIVATE sylva_lsystem sylva_turtle)

@@ -23,25 +23,13 @@ namespace {
 namespace fs = std::filesystem;
 using namespace sylva::lsys;
 
-/// A directory that does not exist, so that every relative `#include` fails with a diagnostic
-/// instead of reading whatever files happen to be around.
+/// A folder that does not exist: includes must stay inside the grammar's folder (the default
+/// of ParseOptions), so every `#include`, of `/dev/zero` or `/proc/self/mem` too, fails with a
+/// diagnostic before anything is opened.
 const fs::path& includeDir() {
-    static const fs::path dir = [] {
-        std::error_code ec;
-        fs::path base = fs::temp_directory_path(ec);
-        if (ec) base = "/tmp";
-        return base / ("sylva-fuzz-no-includes-" + std::to_string(::getpid())) / "missing";
-    }();
+    static const fs::path dir =
+        fs::path("/nonexistent-sylva-fuzz-" + std::to_string(::getpid())) / "grammar";
     return dir;
-}
-
-/// Inputs that name device or kernel files could block on reads (`#include /dev/stdin`); they
-/// test the operating system, not the parser.
-bool namesSpecialFiles(std::string_view text) {
-    for (std::string_view p : {"/dev/", "/proc/", "/sys/"}) {
-        if (text.find(p) != std::string_view::npos) return true;
-    }
-    return false;
 }
 
 /// Formats every diagnostic, so that positions and caret lines are exercised too.
@@ -55,8 +43,6 @@ size_t formatAll(const std::vector<Diagnostic>& diagnostics) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string_view text(reinterpret_cast<const char*>(data), size);
-    if (namesSpecialFiles(text)) return -1;  // not added to the corpus
-
     Result<Grammar> parsed = parseGrammarString(text, "fuzz.lsys", includeDir());
     if (!parsed.ok()) {
         formatAll(parsed.diagnostics);
@@ -68,6 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     options.steps = std::clamp(grammar.derivationLength, 0, 6);
     options.maxModules = 20000;
     options.maxBytes = 4u << 20;
+    options.maxLoopsPerStep = 1'000'000;
     options.threads = 1;
 
     Result<LString> derived = derive(grammar, options);

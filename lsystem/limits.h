@@ -12,10 +12,10 @@ namespace sylva::lsys {
 inline constexpr uint32_t kMaxNesting = 256;
 
 /// Largest preprocessed text (after includes and macro expansion), in bytes.
-inline constexpr uint64_t kMaxPreprocessedBytes = 16ull << 20;
+inline constexpr uint64_t kMaxPreprocessedBytes = 8ull << 20;
 
 /// Largest file that #include (or the grammar itself) may read, in bytes.
-inline constexpr uint64_t kMaxSourceFileBytes = 16ull << 20;
+inline constexpr uint64_t kMaxSourceFileBytes = 8ull << 20;
 
 /// Most #include directives followed while reading one grammar (each inclusion counts, so a
 /// file included twice counts twice).

@@ -568,7 +568,7 @@ class Preprocessor {
             // Every expansion, intermediate ones included, counts against the text limit, so
             // that a macro doubling itself 30 times stops at the limit instead of at 2 GB.
             if (out_.text.size() + out.text.size() > kMaxPreprocessedBytes ||
-                expanded_ > 4 * kMaxPreprocessedBytes) {
+                expanded_ > 2 * kMaxPreprocessedBytes) {
                 textLimit(in.at(i));
                 return;
             }

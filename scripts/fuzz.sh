@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer grammar target with clang in build-fuzz/, replays the saved crash
-# regressions, then fuzzes for a fixed time from a seed corpus of example grammars.
+# Builds the libFuzzer targets with clang in build-fuzz/ (FUZZ_BUILD_DIR), replays the saved
+# crash regressions through every target, then fuzzes each target in turn for its share of a
+# fixed time, from a seed corpus of example grammars, with inputs of up to 1 MiB.
 # Any crash, leak, timeout or sanitizer report fails; the input is kept in build-fuzz/artifacts/.
-#   scripts/fuzz.sh [seconds]      default: 60 (FUZZ_TIME), random seed unless FUZZ_SEED is set
+#   scripts/fuzz.sh [seconds]      total time, split evenly over the targets; default: 60
+#                                  (FUZZ_TIME); random seed unless FUZZ_SEED is set
+# Targets (fuzz/CMakeLists.txt): grammar_fuzz (lsystem), turtle_fuzz (lsystem + turtle).
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(dirname "$here")
-build_dir="$root/build-fuzz"
+build_dir=${FUZZ_BUILD_DIR:-"$root/build-fuzz"}
 seconds=${1:-${FUZZ_TIME:-60}}
+targets=(grammar_fuzz turtle_fuzz)
+max_len=1048576
 
 "$here/setup.sh"
 
@@ -24,9 +29,8 @@ fi
 
 echo "fuzz: configuring $build_dir (clang, libFuzzer + ASan + UBSan)"
 CC=clang CXX=clang++ cmake --log-level=WARNING "${args[@]}"
-echo "fuzz: building grammar_fuzz"
-cmake --build "$build_dir" -j "$(nproc)" --target grammar_fuzz
-fuzzer="$build_dir/fuzz/grammar_fuzz"
+echo "fuzz: building ${targets[*]}"
+cmake --build "$build_dir" -j "$(nproc)" --target "${targets[@]}"
 
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
@@ -38,22 +42,26 @@ show_report() {  # the report starts at the sanitizer's or libFuzzer's first ERR
         "$log" | head -n 120 >&2
 }
 
-# 1. Inputs that once crashed must not crash again.
+# 1. Inputs that once crashed must not crash again, in any target (all read grammar text).
 mapfile -d '' -t regressions < <(find "$root/fuzz/regressions" -type f \
     ! -name '*.md' ! -name '.gitkeep' -print0 2>/dev/null | sort -z)
 if ((${#regressions[@]} > 0)); then
-    echo "fuzz: replaying ${#regressions[@]} saved regression input(s)"
-    if ! "$fuzzer" -timeout=10 -rss_limit_mb=2048 "${regressions[@]}" >"$log" 2>&1; then
-        show_report
-        echo "fuzz: FAILED: a saved regression input in fuzz/regressions/ fails again" \
-             "($(grep '^Running: ' "$log" | tail -n 1 | sed 's/^Running: //'))" >&2
-        exit 1
-    fi
+    for target in "${targets[@]}"; do
+        echo "fuzz: replaying ${#regressions[@]} saved regression input(s) through $target"
+        if ! "$build_dir/fuzz/$target" -timeout=10 -rss_limit_mb=2048 "${regressions[@]}" \
+            >"$log" 2>&1; then
+            show_report
+            echo "fuzz: FAILED: a saved regression input in fuzz/regressions/ fails again in" \
+                 "$target ($(grep '^Running: ' "$log" | tail -n 1 | sed 's/^Running: //'))" >&2
+            exit 1
+        fi
+    done
 fi
 
 # 2. The seed corpus: every example grammar, the seeds in fuzz/seeds/ and, when the shared
 # corpus of cpfg models is beside the repository, its .l files (libFuzzer cuts longer inputs to
-# -max_len). Copied into a fresh directory so that what libFuzzer adds stays out of the tree.
+# -max_len). Copied into a fresh directory so that what libFuzzer adds stays out of the tree;
+# the targets share it, each adding what it finds.
 corpus=$(mktemp -d "${TMPDIR:-/tmp}/sylva-fuzz-corpus.XXXXXX")
 trap 'rm -rf "$corpus"' EXIT
 n=0
@@ -69,26 +77,32 @@ if [[ -d "$shared_corpus" ]]; then
     while IFS= read -r -d '' f; do add_seed "$f"; done \
         < <(find "$shared_corpus" -type f -name '*.l' -print0)
 fi
-echo "fuzz: $n seed input(s); fuzzing for ${seconds}s (log: $log)"
+share=$((seconds / ${#targets[@]}))
+((share > 0)) || share=1
+echo "fuzz: $n seed input(s); fuzzing ${#targets[@]} targets for ${share}s each (log: $log)"
 
 seed_args=()
 if [[ -n "${FUZZ_SEED:-}" ]]; then
     seed_args=(-seed="$FUZZ_SEED")
 fi
-start=$(date +%s)
-status=0
-"$fuzzer" "$corpus" "${seed_args[@]}" \
-    -dict="$root/fuzz/grammar.dict" \
-    -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
-    -artifact_prefix="$artifacts/" -print_final_stats=1 >"$log" 2>&1 || status=$?
-elapsed=$(($(date +%s) - start))
+for target in "${targets[@]}"; do
+    start=$(date +%s)
+    status=0
+    "$build_dir/fuzz/$target" "$corpus" "${seed_args[@]}" \
+        -dict="$root/fuzz/grammar.dict" \
+        -max_total_time="$share" -timeout=10 -rss_limit_mb=2048 -max_len="$max_len" \
+        -artifact_prefix="$artifacts/" -print_final_stats=1 >"$log" 2>&1 || status=$?
+    elapsed=$(($(date +%s) - start))
 
-if ((status != 0)); then
-    show_report
-    echo "fuzz: FAILED (exit $status after ${elapsed}s); crashing input in $artifacts/:" >&2
-    ls -1t "$artifacts" | head -n 5 >&2
-    exit 1
-fi
-runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
-cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1 || true)
-echo "fuzz: passed: ${runs:-?} inputs in ${elapsed}s, ${cov:-cov: ?}, corpus $(ls "$corpus" | wc -l) inputs"
+    if ((status != 0)); then
+        show_report
+        echo "fuzz: FAILED: $target (exit $status after ${elapsed}s); crashing input in" \
+             "$artifacts/:" >&2
+        ls -1t "$artifacts" | head -n 5 >&2
+        exit 1
+    fi
+    runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1 || true)
+    echo "fuzz: $target passed: ${runs:-?} inputs in ${elapsed}s, ${cov:-cov: ?}," \
+         "corpus $(ls "$corpus" | wc -l) inputs"
+done

@@ -131,7 +131,7 @@ TEST_F(ExpandCli, DoublingMacrosAreAnInputErrorNamingTheTextLimit) {
     const RunResult r = sylva({"expand", file});
     EXPECT_EQ(r.exitCode, 2) << r.err;
     EXPECT_EQ(r.out, "");
-    EXPECT_NE(r.err.find(file + ":31:8: error: the preprocessed text grows past the limit of 16 "
+    EXPECT_NE(r.err.find(file + ":31:8: error: the preprocessed text grows past the limit of 8 "
                                 "MiB"),
               std::string::npos)
         << r.err.substr(0, 400);
@@ -262,13 +262,14 @@ TEST_F(ExpandCli, CountOptionsOfZeroSayTheirRangeInWords) {
 }
 
 TEST_F(ExpandCli, ErrorLinesAreClippedAndEscaped) {
-    // A 10 MB line with an error at its end gives a short message, not 10 MB on stderr.
+    // A 5 MB line (most of the 8 MiB a grammar may hold) with an error at its end gives a
+    // short message, not 5 MB on stderr.
     const std::string file =
-        write("long.lsys", "axiom: " + std::string(10000000, 'F') + "F(q)\x01\n");
+        write("long.lsys", "axiom: " + std::string(5000000, 'F') + "F(q)\x01\n");
     const RunResult r = sylva({"expand", file});
     EXPECT_EQ(r.exitCode, 2);
     EXPECT_LT(r.err.size(), 1000u);
-    EXPECT_NE(r.err.find(file + ":1:10000010: error: undefined name 'q'"), std::string::npos)
+    EXPECT_NE(r.err.find(file + ":1:5000010: error: undefined name 'q'"), std::string::npos)
         << r.err.substr(0, 500);
     EXPECT_EQ(r.err.find('\x01'), std::string::npos);
 }
