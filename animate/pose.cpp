@@ -16,6 +16,10 @@ void worldTransforms(const Rig& rig, const Pose& pose, std::span<Similarity> wor
     const glm::vec3* translation = pose.translation.data();
     const float* scale = pose.scale.data();
     Similarity* out = world.data();
+    // The previous bone's world transform stays in registers: most bones continue the one
+    // drawn just before them, and reading it back from `out` would wait on the stores that
+    // just wrote it.
+    Similarity previous;
     for (size_t b = 0; b < n; ++b) {
         // local = rest * P, with the rotation of P.t skipped when P has no translation (the
         // usual pose: rotations only), then world = world[parent] * local.
@@ -26,12 +30,15 @@ void worldTransforms(const Rig& rig, const Pose& pose, std::span<Similarity> wor
         if (pt.x != 0 || pt.y != 0 || pt.z != 0) t += r.scale * (r.rotation * pt);
         const float s = r.scale * scale[b];
         const int32_t p = parent[b];
+        Similarity w;
         if (p < 0) {
-            out[b] = {q, t, s};
+            w = {q, t, s};
         } else {
-            const Similarity& w = out[p];
-            out[b] = {w.rotation * q, w.translation + w.scale * (w.rotation * t), w.scale * s};
+            const Similarity& up = size_t(p) + 1 == b ? previous : out[p];
+            w = {up.rotation * q, up.translation + up.scale * (up.rotation * t), up.scale * s};
         }
+        out[b] = w;
+        previous = w;
     }
 }
 

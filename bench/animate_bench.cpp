@@ -94,85 +94,75 @@ void BM_WorldTransforms(benchmark::State& state, const BenchPlant& (*which)()) {
 BENCHMARK_CAPTURE(BM_WorldTransforms, default_tree, defaultTree)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_WorldTransforms, fig2_6a_n20, millionBones)->Unit(benchmark::kMillisecond);
 
-// Linear blend skinning throughput: the refined mesh of Fig 2.6a n=20 at level 0 (the cage
-// itself triangulated: 13.6 M vertices, two influences at joints) skinned directly, on 1 and
-// 2 threads.
-void BM_SkinLinear(benchmark::State& state) {
-    tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
-                                size_t(state.range(0)));
-    const BenchPlant& p = millionBones();
-    const turtle::SkinnedMesh& m = p.built.mesh;
-    Pose pose = Pose::identity(p.rig.size());
-    swayPose(pose, 3);
-    std::vector<Similarity> world(p.rig.size());
-    animate::worldTransforms(p.rig, pose, world);
-    std::vector<animate::Affine> matrices(p.rig.size());
-    animate::skinMatrices(p.rig, world, matrices);
+// Skinning a vertex set of a posed plant, `threads` wide: the skinning transforms of a sway
+// pose in both forms, the vertices' influence count, and output buffers.
+struct SkinCase {
+    tbb::global_control threads;
+    animate::SkinInput input;
+    std::vector<animate::Affine> matrices;
+    animate::DualQuaternions dualQuaternions;
+    std::vector<turtle::Vec3> positions, normals;
     size_t influences = 0;
-    for (const auto& w : m.weights)
-        for (float x : w) influences += x != 0;
-    std::vector<turtle::Vec3> positions(m.vertexCount()), normals(m.vertexCount());
-    const animate::SkinInput in{m.positions, m.normals, m.joints, m.weights};
-    for (auto _ : state) {
-        animate::skinLinear(in, matrices, positions, normals);
-        benchmark::DoNotOptimize(positions.data());
+
+    SkinCase(const BenchPlant& p, animate::SkinInput in, size_t threadCount)
+        : threads(tbb::global_control::max_allowed_parallelism, threadCount), input(in) {
+        Pose pose = Pose::identity(p.rig.size());
+        swayPose(pose, 3);
+        std::vector<Similarity> world(p.rig.size()), skin(p.rig.size());
+        animate::worldTransforms(p.rig, pose, world);
+        matrices.resize(p.rig.size());
+        animate::skinMatrices(p.rig, world, matrices);
+        animate::skinTransforms(p.rig, world, skin);
+        animate::toDualQuaternions(skin, dualQuaternions);
+        for (const auto& w : in.weights)
+            for (float x : w) influences += x != 0;
+        positions.resize(in.positions.size());
+        normals.resize(in.normals.empty() ? 0 : in.positions.size());
     }
-    state.counters["vertices"] = double(m.vertexCount());
-    state.counters["influences/s"] =
-        benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+    void report(benchmark::State& state) const {
+        state.counters["vertices"] = double(input.positions.size());
+        state.counters["influences/s"] =
+            benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+    }
+};
+
+animate::SkinInput meshInput(const turtle::SkinnedMesh& m) {
+    return {m.positions, m.normals, m.joints, m.weights};
+}
+
+// Linear blend skinning throughput: the refined mesh of Fig 2.6a n=20 at level 0 (the cage
+// itself triangulated: 16.3 M vertices, two influences at joints) skinned directly, with
+// normals, on 1 and 2 threads: memory-bound (72 bytes a vertex read and written).
+void BM_SkinLinear(benchmark::State& state) {
+    SkinCase c(millionBones(), meshInput(millionBones().built.mesh), size_t(state.range(0)));
+    for (auto _ : state) {
+        animate::skinLinear(c.input, c.matrices, c.positions, c.normals);
+        benchmark::DoNotOptimize(c.positions.data());
+    }
+    c.report(state);
 }
 BENCHMARK(BM_SkinLinear)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SkinDualQuaternion(benchmark::State& state) {
-    tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
-                                size_t(state.range(0)));
-    const BenchPlant& p = millionBones();
-    const turtle::SkinnedMesh& m = p.built.mesh;
-    Pose pose = Pose::identity(p.rig.size());
-    swayPose(pose, 3);
-    std::vector<Similarity> world(p.rig.size()), skin(p.rig.size());
-    animate::worldTransforms(p.rig, pose, world);
-    animate::skinTransforms(p.rig, world, skin);
-    animate::DualQuaternions dq;
-    animate::toDualQuaternions(skin, dq);
-    size_t influences = 0;
-    for (const auto& w : m.weights)
-        for (float x : w) influences += x != 0;
-    std::vector<turtle::Vec3> positions(m.vertexCount()), normals(m.vertexCount());
-    const animate::SkinInput in{m.positions, m.normals, m.joints, m.weights};
+    SkinCase c(millionBones(), meshInput(millionBones().built.mesh), size_t(state.range(0)));
     for (auto _ : state) {
-        animate::skinDualQuaternion(in, dq, positions, normals);
-        benchmark::DoNotOptimize(positions.data());
+        animate::skinDualQuaternion(c.input, c.dualQuaternions, c.positions, c.normals);
+        benchmark::DoNotOptimize(c.positions.data());
     }
-    state.counters["influences/s"] =
-        benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+    c.report(state);
 }
 BENCHMARK(BM_SkinDualQuaternion)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Compute throughput with the data in cache: the default tree's cage (6.6 k vertices, two
-// influences at each joint ring), skinned over and over, on one thread.
+// influences at each joint ring), positions only, over and over on one thread.
 void BM_SkinLinearCage(benchmark::State& state) {
-    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 1);
-    const BenchPlant& p = defaultTree();
-    const turtle::Cage& c = p.built.cage;
-    Pose pose = Pose::identity(p.rig.size());
-    swayPose(pose, 2);
-    std::vector<Similarity> world(p.rig.size());
-    animate::worldTransforms(p.rig, pose, world);
-    std::vector<animate::Affine> matrices(p.rig.size());
-    animate::skinMatrices(p.rig, world, matrices);
-    size_t influences = 0;
-    for (const auto& w : c.weights)
-        for (float x : w) influences += x != 0;
-    std::vector<turtle::Vec3> positions(c.vertexCount());
-    const animate::SkinInput in{c.positions, {}, c.joints, c.weights};
+    const turtle::Cage& cage = defaultTree().built.cage;
+    SkinCase c(defaultTree(), {cage.positions, {}, cage.joints, cage.weights}, 1);
     for (auto _ : state) {
-        animate::skinLinear(in, matrices, positions);
-        benchmark::DoNotOptimize(positions.data());
+        animate::skinLinear(c.input, c.matrices, c.positions);
+        benchmark::DoNotOptimize(c.positions.data());
     }
-    state.counters["vertices"] = double(c.vertexCount());
-    state.counters["influences/s"] =
-        benchmark::Counter(double(influences), benchmark::Counter::kIsIterationInvariantRate);
+    c.report(state);
 }
 BENCHMARK(BM_SkinLinearCage)->Unit(benchmark::kMicrosecond);
 
