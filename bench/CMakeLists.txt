@@ -1,12 +1,13 @@
-# Google Benchmark programs for the targets of issue 2, section 7. Not a CTest test: run
-# build/bench/lsystem_bench by hand (see bench/README.md).
+# Google Benchmark programs, one per library, with the figures bench/README.md records. None
+# is a CTest test: run them by hand. lsystem_bench: derivation speed, text output, string
+# memory.
 add_executable(lsystem_bench
     lsystem_bench.cpp
 )
 target_link_libraries(lsystem_bench PRIVATE sylva_lsystem benchmark::benchmark)
 
 # turtle_bench (turtle interpretation speed) and mesh_bench (tubes, refinement, stencils, export
-# on a synthetic cage and on real plants): issue 3, section 7; run by hand.
+# on a synthetic cage and on real plants); run by hand.
 if(TARGET sylva_turtle)
     foreach(bench turtle_bench mesh_bench)
         add_executable(${bench} ${bench}.cpp)
@@ -17,7 +18,7 @@ if(TARGET sylva_turtle)
 endif()
 
 # render_bench: Embree throughput, renderer throughput and frame times, BVH build and refit,
-# an instanced forest (issue 4, section 6); a plain program printing a summary, run by hand.
+# an instanced forest; a plain program printing a summary, run by hand.
 # It reads the renderer's private Embree side (render/embree_scene.h) to trace the same scene
 # with Embree alone, so it links Embree and TBB itself.
 if(TARGET sylva_render AND TARGET sylva_studio)
