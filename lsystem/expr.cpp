@@ -162,8 +162,14 @@ class Lexer {
 /// Recursive-descent parser that emits bytecode as it goes (one pass, no tree).
 class CodeGen {
   public:
-    CodeGen(Program& program, DiagnosticSink& sink, Span span, Scope& scope)
-        : prog_(program), sink_(sink), span_(span), scope_(scope), lex_(span) {}
+    CodeGen(Program& program, DiagnosticSink& sink, Span span, Scope& scope,
+            ConstantIndex& constants)
+        : prog_(program),
+          sink_(sink),
+          span_(span),
+          scope_(scope),
+          lex_(span),
+          constants_(constants) {}
 
     bool failed() const { return failed_; }
     uint32_t maxDepth() const { return maxDepth_; }
@@ -237,12 +243,14 @@ class CodeGen {
         }
         return prog_.code.size() - 1;
     }
+    // Each distinct constant (by its bits: 0 and -0 differ) is stored once; a hash lookup, so
+    // that a grammar of a million different numbers compiles in linear time.
     void emitConst(double v, size_t pos) {
-        auto it = std::find_if(prog_.consts.begin(), prog_.consts.end(),
-                               [&](double c) { return std::memcmp(&c, &v, sizeof v) == 0; });
-        size_t k = static_cast<size_t>(it - prog_.consts.begin());
-        if (it == prog_.consts.end()) prog_.consts.push_back(v);
-        emit(Op::Const, static_cast<int32_t>(k), 0, pos);
+        uint64_t bits = 0;
+        std::memcpy(&bits, &v, sizeof v);
+        auto [it, added] = constants_.emplace(bits, static_cast<uint32_t>(prog_.consts.size()));
+        if (added) prog_.consts.push_back(v);
+        emit(Op::Const, static_cast<int32_t>(it->second), 0, pos);
     }
     void patch(size_t at) { prog_.code[at].arg = static_cast<int32_t>(prog_.code.size()); }
 
@@ -655,6 +663,7 @@ class CodeGen {
     Span span_;
     Scope& scope_;
     Lexer lex_;
+    ConstantIndex& constants_;
     bool failed_ = false;
     int depth_ = 0;
     uint32_t maxDepth_ = 0;
@@ -678,10 +687,20 @@ bool isConstantCode(const Program& p, size_t b, size_t e) {
 
 }  // namespace
 
+ConstantIndex& Compiler::constants() {
+    // Constants the program held before this compiler saw it are indexed first.
+    for (size_t k = constants_.size(); k < program_.consts.size(); ++k) {
+        uint64_t bits = 0;
+        std::memcpy(&bits, &program_.consts[k], sizeof bits);
+        constants_.emplace(bits, static_cast<uint32_t>(k));
+    }
+    return constants_;
+}
+
 Compiled Compiler::expression(Span span, Scope& scope) {
     Compiled out;
     size_t start = program_.code.size();
-    CodeGen gen(program_, sink_, span, scope);
+    CodeGen gen(program_, sink_, span, scope, constants());
     if (gen.lexer().peek().kind == TokKind::End) {
         gen.error(span.begin, "empty expression");
     } else {
@@ -712,7 +731,7 @@ Compiled Compiler::expression(Span span, Scope& scope) {
         // Replace the code by the folded constant.
         program_.code.resize(start);
         program_.locs.resize(start);
-        CodeGen fold(program_, sink_, span, scope);
+        CodeGen fold(program_, sink_, span, scope, constants());
         fold.emitConst(out.value, span.begin);
         fold.emit(Op::Return);
         out.code.maxStack = 1;
@@ -722,7 +741,7 @@ Compiled Compiler::expression(Span span, Scope& scope) {
 
 CodeRef Compiler::block(Span span, Scope& scope) {
     size_t start = program_.code.size();
-    CodeGen gen(program_, sink_, span, scope);
+    CodeGen gen(program_, sink_, span, scope, constants());
     gen.statements(false);
     if (!gen.failed() && gen.maxDepth() > kMaxStack)
         gen.error(span.begin, "expression too deeply nested");

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "lsystem/grammar.h"
@@ -15,9 +16,7 @@ struct Span {
     const Source* src = nullptr;
     size_t begin = 0;
     size_t end = 0;
-    std::string_view text() const {
-        return std::string_view(src->text).substr(begin, end - begin);
-    }
+    std::string_view text() const { return std::string_view(src->text).substr(begin, end - begin); }
     SourceLoc loc(size_t at) const {
         if (src->locs.empty()) return {};
         return src->locs[std::min(at, src->locs.size() - 1)];
@@ -35,10 +34,10 @@ struct Scope {
         GlobalsOnly  ///< reads globals, no assignment (axiom parameters)
     };
     Kind kind = Kind::Constant;
-    std::vector<std::string> frame;      ///< slot names: formals first, then locals
+    std::vector<std::string> frame;  ///< slot names: formals first, then locals
     std::vector<std::string>* globals = nullptr;
-    bool assignsGlobals = false;         ///< set when code writes a global
-    bool usesRandom = false;             ///< set when code calls ran, nran or srand
+    bool assignsGlobals = false;  ///< set when code writes a global
+    bool usesRandom = false;      ///< set when code calls ran, nran or srand
 };
 
 /// The result of compiling one expression.
@@ -48,9 +47,12 @@ struct Compiled {
     double value = 0;
 };
 
+/// Where each constant of Program::consts is, by its bit pattern.
+using ConstantIndex = std::unordered_map<uint64_t, uint32_t>;
+
 /// Compiles expressions and blocks into `program`, reporting errors to `sink`.
 class Compiler {
-public:
+  public:
     Compiler(Program& program, DiagnosticSink& sink) : program_(program), sink_(sink) {}
 
     /// Compiles one expression. Returns a code reference that is absent on error.
@@ -65,9 +67,11 @@ public:
     /// Names assigned (`name =`) in `span`, in order of first appearance.
     static std::vector<std::string> assignedNames(std::string_view text);
 
-private:
+  private:
+    ConstantIndex& constants();
     Program& program_;
     DiagnosticSink& sink_;
+    ConstantIndex constants_;
 };
 
 }  // namespace sylva::lsys

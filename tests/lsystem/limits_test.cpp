@@ -561,5 +561,19 @@ TEST(Messages, NonAsciiCharactersAreReportedWhole) {
               "          ^\n");
 }
 
+TEST(CompileTime, DistinctConstantsCompileInLinearTime) {
+    // 100,000 different numbers: each constant was searched for among all before it (12 s for
+    // this input); the index makes it linear. Every parameter keeps its own value.
+    std::string text = "axiom: ";
+    for (int i = 0; i < 100000; ++i) text += "A(" + std::to_string(i) + ")";
+    auto t0 = std::chrono::steady_clock::now();
+    Result<Grammar> g = parseGrammarString(text + "\n", "consts.lsys");
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(g.ok());
+    ASSERT_EQ(g.value->axiom.params.size(), 100000u);
+    for (int i = 0; i < 100000; ++i) ASSERT_EQ(g.value->axiom.params[i], i);
+    EXPECT_LT(seconds, 6.0);  // generous for a loaded machine and a sanitizer build
+}
+
 }  // namespace
 }  // namespace sylva::lsys
