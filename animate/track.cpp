@@ -352,6 +352,9 @@ double solveBezierParameter(const double* tc, double t, double s0) {
 // numerical check against the closed form; track_test compares the spline with squad in double
 // where this arc reaches ~40 degrees), with no transcendental call: 100k spline tracks a frame
 // 6.7 -> 5.4 ms in playback, 12 -> 7 ms at random times. Wider arcs go through SlerpArc.
+constexpr float kSeriesReciprocal[10] = {1.0f / 3,  1.0f / 10,  1.0f / 21,  1.0f / 36,  1.0f / 55,
+                                         1.0f / 78, 1.0f / 105, 1.0f / 136, 1.0f / 171, 1.0f / 210};
+
 glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
     float x = glm::dot(a, b);
     if (x < 0) {
@@ -363,7 +366,8 @@ glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
     const float ta2 = (1 - g) * (1 - g), tb2 = g * g;
     float termA = 1 - g, termB = g, weightA = termA, weightB = termB;
     for (int i = 1; i <= 10; ++i) {
-        const float k = y / float(i * (2 * i + 1));
+        // y / (i (2i + 1)) as a product with the constant's reciprocal (no division a term).
+        const float k = y * kSeriesReciprocal[i - 1];
         const float i2 = float(i * i);
         termA *= (ta2 - i2) * k;
         termB *= (tb2 - i2) * k;
@@ -371,6 +375,30 @@ glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
         weightB += termB;
     }
     return a * weightA + b * weightB;
+}
+
+// The point at u of a segment's precomputed arc, cos(u phi) a + sin(u phi) e (SlerpArc::at)
+// with the sine and cosine from their Taylor polynomials instead of libm: phi <= pi/2 and
+// 0 <= u <= 1 here, where the polynomials to x^13 and x^14 miss by at most (pi/2)^15 / 15!
+// ~ 8e-10 and (pi/2)^16 / 16! ~ 1e-11 (alternating series: below the first omitted term),
+// far under float rounding; Horner in x^2 adds a few ulps. No call, no branch: the two
+// fixed-arc slerps of a spline step were most of its cost.
+[[gnu::always_inline]] inline glm::quat arcAt(const glm::quat& a, const glm::quat& e, float angle, float u) {
+    const float x = u * angle, x2 = x * x;
+    const float s =
+        x * (1 + x2 * (-1.0f / 6 +
+                       x2 * (1.0f / 120 +
+                             x2 * (-1.0f / 5040 +
+                                   x2 * (1.0f / 362880 +
+                                         x2 * (-1.0f / 39916800 + x2 * (1.0f / 6227020800)))))));
+    const float c =
+        1 + x2 * (-0.5f +
+                  x2 * (1.0f / 24 +
+                        x2 * (-1.0f / 720 +
+                              x2 * (1.0f / 40320 +
+                                    x2 * (-1.0f / 3628800 +
+                                          x2 * (1.0f / 479001600 + x2 * (-1.0f / 87178291200)))))));
+    return a * c + e * s;
 }
 
 template <class T>
@@ -398,8 +426,8 @@ T evaluateCursor(const TrackCursor<T>& c, double t) {
             break;
         case kSquad:
             if constexpr (kIsQuat<T>) {
-                const glm::quat outer = SlerpArc{c.coeff[0], c.coeff[1], c.angle[0]}.at(u);
-                const glm::quat inner = SlerpArc{c.coeff[2], c.coeff[3], c.angle[1]}.at(u);
+                const glm::quat outer = arcAt(c.coeff[0], c.coeff[1], c.angle[0], u);
+                const glm::quat inner = arcAt(c.coeff[2], c.coeff[3], c.angle[1], u);
                 return squadBlend(outer, inner, 2 * u * (1 - u));
             }
             break;
