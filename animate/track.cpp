@@ -365,7 +365,10 @@ glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
     const float y = x - 1;
     const float ta2 = (1 - g) * (1 - g), tb2 = g * g;
     float termA = 1 - g, termB = g, weightA = termA, weightB = termB;
-    for (int i = 1; i <= 10; ++i) {
+    // Term i is at most t |y|^i prod_(j <= i) j / (2j + 1): for |y| <= 1/8 (arcs up to ~29
+    // degrees, the usual case) the sixth is below 2.1e-8 and five terms suffice.
+    const int terms = y >= -0.125f ? 5 : 10;
+    for (int i = 1; i <= terms; ++i) {
         // y / (i (2i + 1)) as a product with the constant's reciprocal (no division a term).
         const float k = y * kSeriesReciprocal[i - 1];
         const float i2 = float(i * i);
