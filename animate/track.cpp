@@ -384,23 +384,18 @@ glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
 // with the sine and cosine from their Taylor polynomials instead of libm: phi <= pi/2 and
 // 0 <= u <= 1 here, where the polynomials to x^13 and x^14 miss by at most (pi/2)^15 / 15!
 // ~ 8e-10 and (pi/2)^16 / 16! ~ 1e-11 (alternating series: below the first omitted term),
-// far under float rounding; Horner in x^2 adds a few ulps. No call, no branch: the two
+// far under float rounding; the float arithmetic adds a few ulps. No call, no branch: the two
 // fixed-arc slerps of a spline step were most of its cost.
-[[gnu::always_inline]] inline glm::quat arcAt(const glm::quat& a, const glm::quat& e, float angle, float u) {
-    const float x = u * angle, x2 = x * x;
-    const float s =
-        x * (1 + x2 * (-1.0f / 6 +
-                       x2 * (1.0f / 120 +
-                             x2 * (-1.0f / 5040 +
-                                   x2 * (1.0f / 362880 +
-                                         x2 * (-1.0f / 39916800 + x2 * (1.0f / 6227020800)))))));
-    const float c =
-        1 + x2 * (-0.5f +
-                  x2 * (1.0f / 24 +
-                        x2 * (-1.0f / 720 +
-                              x2 * (1.0f / 40320 +
-                                    x2 * (-1.0f / 3628800 +
-                                          x2 * (1.0f / 479001600 + x2 * (-1.0f / 87178291200)))))));
+[[gnu::always_inline]] inline glm::quat arcAt(const glm::quat& a, const glm::quat& e, float angle,
+                                              float u) {
+    // Estrin's scheme in z = x^2 (the terms paired, then combined with z^2 and z^4) rather
+    // than Horner's: three levels of dependent multiplies instead of seven.
+    const float x = u * angle, z = x * x, z2 = z * z, z4 = z2 * z2;
+    const float s = x * ((1 - z * (1.0f / 6)) + z2 * (1.0f / 120 - z * (1.0f / 5040)) +
+                         z4 * ((1.0f / 362880 - z * (1.0f / 39916800)) + z2 * (1.0f / 6227020800)));
+    const float c = ((1 - z * 0.5f) + z2 * (1.0f / 24 - z * (1.0f / 720))) +
+                    z4 * ((1.0f / 40320 - z * (1.0f / 3628800)) +
+                          z2 * (1.0f / 479001600 - z * (1.0f / 87178291200)));
     return a * c + e * s;
 }
 
