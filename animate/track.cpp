@@ -384,18 +384,21 @@ glm::quat squadBlend(const glm::quat& a, glm::quat b, float g) {
 // with the sine and cosine from their Taylor polynomials instead of libm: phi <= pi/2 and
 // 0 <= u <= 1 here, where the polynomials to x^13 and x^14 miss by at most (pi/2)^15 / 15!
 // ~ 8e-10 and (pi/2)^16 / 16! ~ 1e-11 (alternating series: below the first omitted term),
-// far under float rounding; the float arithmetic adds a few ulps. No call, no branch: the two
+// far under float rounding, so the sine and cosine come out rounded to float as libm's would
+// (and of the exact u phi, which the float product was not). No call, no branch: the two
 // fixed-arc slerps of a spline step were most of its cost.
 [[gnu::always_inline]] inline glm::quat arcAt(const glm::quat& a, const glm::quat& e, float angle,
                                               float u) {
+    // In double (scalar SSE costs the same as float, and the product u phi is exact), by
     // Estrin's scheme in z = x^2 (the terms paired, then combined with z^2 and z^4) rather
     // than Horner's: three levels of dependent multiplies instead of seven.
-    const float x = u * angle, z = x * x, z2 = z * z, z4 = z2 * z2;
-    const float s = x * ((1 - z * (1.0f / 6)) + z2 * (1.0f / 120 - z * (1.0f / 5040)) +
-                         z4 * ((1.0f / 362880 - z * (1.0f / 39916800)) + z2 * (1.0f / 6227020800)));
-    const float c = ((1 - z * 0.5f) + z2 * (1.0f / 24 - z * (1.0f / 720))) +
-                    z4 * ((1.0f / 40320 - z * (1.0f / 3628800)) +
-                          z2 * (1.0f / 479001600 - z * (1.0f / 87178291200)));
+    const double x = double(u) * double(angle), z = x * x, z2 = z * z, z4 = z2 * z2;
+    const double p = (-1.0 / 6 + z * (1.0 / 120)) + z2 * (-1.0 / 5040 + z * (1.0 / 362880)) +
+                     z4 * (-1.0 / 39916800 + z * (1.0 / 6227020800));
+    const double q = ((-0.5 + z * (1.0 / 24)) + z2 * (-1.0 / 720 + z * (1.0 / 40320))) +
+                     z4 * ((-1.0 / 3628800 + z * (1.0 / 479001600)) + z2 * (-1.0 / 87178291200));
+    const float s = static_cast<float>(x + (x * z) * p);
+    const float c = static_cast<float>(1 + z * q);
     return a * c + e * s;
 }
 
