@@ -351,7 +351,9 @@ double solveBezierParameter(const double* tc, double t, double s0) {
 // least 4-fold from i = 1 on (|y| <= 1/2), and ten hold the weights to 3e-8 over the range (a
 // numerical check against the closed form; track_test compares the spline with squad in double
 // where this arc reaches ~40 degrees), with no transcendental call: 100k spline tracks a frame
-// 6.7 -> 5.4 ms in playback, 12 -> 7 ms at random times. Wider arcs go through SlerpArc.
+// 6.7 -> 5.4 ms in playback, 12 -> 7 ms at random times (and with five terms for arcs up to
+// ~29 degrees, below, and the polynomial sines of arcAt, 3.7 ms). Wider arcs go through
+// SlerpArc.
 constexpr float kSeriesReciprocal[10] = {1.0f / 3,  1.0f / 10,  1.0f / 21,  1.0f / 36,  1.0f / 55,
                                          1.0f / 78, 1.0f / 105, 1.0f / 136, 1.0f / 171, 1.0f / 210};
 
