@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <exception>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -597,10 +598,23 @@ PassResult rewritePass(Job& job, LString& out, FlatArray<uint32_t>& choices) {
             fn(0u);
             return;
         }
+        // An exception in a worker (std::bad_alloc) would end the program from that thread;
+        // it is carried to this one and rethrown after every worker is joined, so the
+        // caller's handler (studio's main) sees it.
+        std::vector<std::exception_ptr> failed(threads);
+        auto guarded = [&](unsigned t) {
+            try {
+                fn(t);
+            } catch (...) {
+                failed[t] = std::current_exception();
+            }
+        };
         std::vector<std::thread> pool;
-        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(fn, t);
-        fn(0u);
+        for (unsigned t = 1; t < threads; ++t) pool.emplace_back(guarded, t);
+        guarded(0u);
         for (auto& th : pool) th.join();
+        for (const std::exception_ptr& e : failed)
+            if (e) std::rethrow_exception(e);
     };
     auto overLimit = [&](uint64_t m, uint64_t p) {
         if (m > job.maxModules) return true;
