@@ -54,16 +54,6 @@ class LimitsCli : public sylva::testing::TempDirTest {
   public:
     /// Milliseconds from starting sylva to its main() having run (`sylva --version`): signals
     /// sent earlier meet the default action, before any handler could be installed.
-    static int startupMs() {
-        static const int ms = [] {
-            const auto t0 = std::chrono::steady_clock::now();
-            sylva::testing::run(SYLVA_BIN, {"--version"});
-            return int(
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                    .count());
-        }();
-        return ms;
-    }
 
   protected:
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
@@ -212,7 +202,10 @@ void expectSignalHonoured(LimitsCli& t, const fs::path& dir, const std::vector<s
                       errPath = (dir / "stderr.txt").string();
     sylva::testing::Background child = sylva::testing::start(SYLVA_BIN, args, outPath, errPath);
     ASSERT_GE(child.pid, 0);
-    std::this_thread::sleep_for(std::chrono::milliseconds(LimitsCli::startupMs() + delayMs));
+    // The delay counts from the moment the program catches the signal (its handler is
+    // installed early in main), not from the spawn: start-up time varies with the load.
+    ASSERT_TRUE(sylva::testing::waitUntilCatching(child, sig)) << "the program never caught it";
+    std::this_thread::sleep_for(std::chrono::milliseconds(delayMs));
     kill(child.pid, sig);
     const auto sent = std::chrono::steady_clock::now();
     const int status = sylva::testing::finish(child);

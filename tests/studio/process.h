@@ -3,6 +3,7 @@
 /// code collected apart.
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -11,15 +12,15 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
-#include <string>
-#include <string_view>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <string_view>
 #include <system_error>
+#include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 extern char** environ;
 
@@ -137,6 +138,29 @@ inline Background start(const std::string& program, const std::vector<std::strin
     return child;
 }
 
+/// Waits until a background program catches `sig` (its handler installed: the signal's bit in
+/// the SigCgt mask of /proc/PID/status), at most `timeoutSeconds`; false when it never did
+/// (exited, or too slow). A signal sent before then would get the default action, with no
+/// message: the program loads some 260 shared libraries before main runs, which takes from
+/// half a second to several seconds on a loaded machine.
+inline bool waitUntilCatching(const Background& child, int sig, double timeoutSeconds = 60) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeoutSeconds);
+    const std::string statusPath = "/proc/" + std::to_string(child.pid) + "/status";
+    while (std::chrono::steady_clock::now() < deadline) {
+        std::ifstream in(statusPath);
+        if (!in) return false;
+        std::string line;
+        while (std::getline(in, line)) {
+            if (line.rfind("SigCgt:", 0) != 0) continue;
+            const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+            if (mask & (1ull << (sig - 1))) return true;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+}
+
 /// Waits for a background program; its exit status, or 128 + signal number when a signal
 /// killed it, or -1 when it was never started.
 inline int finish(const Background& child) {
@@ -171,7 +195,7 @@ inline std::string lower(std::string s) {
 
 /// A test with a fresh temporary directory of its own, removed afterwards.
 class TempDirTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         std::string pattern =
             (std::filesystem::temp_directory_path() / "sylva-test-XXXXXX").string();

@@ -285,17 +285,19 @@ TEST_F(RenderCli, OneSegmentHasTheTrianglesOfItsTube) {
     // 2k = 16 quads; each quad is 2 x 4^L triangles at subdivision level L (turtle/tubes.h).
     const std::string one = write("one.lsys", "axiom: F\nendlsystem\n");
     for (const auto& [level, triangles] :
-         {std::pair{0, "32 triangles"}, std::pair{1, "128 triangles"}, std::pair{2, "512 triangles"}}) {
+         {std::pair{0, "32 triangles"}, std::pair{1, "128 triangles"},
+          std::pair{2, "512 triangles"}}) {
         RunResult r = sylva({"render", one, "--subdiv", std::to_string(level), "--size", "8x8",
                              "--spp", "1", "-o", out("a.png")});
         ASSERT_EQ(r.exitCode, 0) << r.err;
         EXPECT_TRUE(contains(r.err, std::string(", ") + triangles + ":")) << level << ": " << r.err;
     }
     // Three copies: three times the triangles.
-    const std::string scene = write("three.toml", "[plant]\ngrammar = \"one.lsys\"\nsubdiv = 0\n"
-                                                  "[[instance]]\n[[instance]]\n"
-                                                  "translation = [3, 0, 0]\n[[instance]]\n"
-                                                  "translation = [6, 0, 0]\n");
+    const std::string scene = write("three.toml",
+                                    "[plant]\ngrammar = \"one.lsys\"\nsubdiv = 0\n"
+                                    "[[instance]]\n[[instance]]\n"
+                                    "translation = [3, 0, 0]\n[[instance]]\n"
+                                    "translation = [6, 0, 0]\n");
     RunResult r = sylva({"render", scene, "--size", "8x8", "--spp", "1", "-o", out("b.png")});
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_TRUE(contains(r.err, "96 triangles in 3 instances of 1 plant")) << r.err;
@@ -308,9 +310,9 @@ TEST_F(RenderCli, InstancesStandWhereTheSceneFilePutsThem) {
     const std::string scene =
         write("scene.toml",
               "[plant]\ngrammar = \"stick.lsys\"\n"
-              "[[instance]]\ntranslation = [4, 0, 0]\n"                 // column 16
-              "[[instance]]\ntranslation = [6, 0, 0]\n"                 // column 48
-              "[[instance]]\ntranslation = [5, 0, 0]\nscale = 0.5\n"    // column 32, up to y 0.5
+              "[[instance]]\ntranslation = [4, 0, 0]\n"               // column 16
+              "[[instance]]\ntranslation = [6, 0, 0]\n"               // column 48
+              "[[instance]]\ntranslation = [5, 0, 0]\nscale = 0.5\n"  // column 32, up to y 0.5
               "[camera]\nposition = [5, 0.5, 10]\ntarget = [5, 0.5, 0]\n"
               "projection = \"orthographic\"\nheight = 2\n"
               "[ground]\nenabled = false\n[render]\nsize = [64, 32]\nspp = 4\n");
@@ -352,14 +354,15 @@ TEST_F(RenderCli, ExrWithAovsKeepsTheExtraChannels) {
 
 TEST_F(RenderCli, FloatExrStoresFullFloats) {
     for (const char* name : {"half.exr", "float.exr"}) {
-        std::vector<std::string> args = {"render", kGrammar, "-n", "2", "--size", "32x24",
-                                         "--spp", "2", "--quiet", "-o", out(name)};
+        std::vector<std::string> args = {"render", kGrammar, "-n",      "2",  "--size", "32x24",
+                                         "--spp",  "2",      "--quiet", "-o", out(name)};
         if (std::string(name) == "float.exr") args.push_back("--float-exr");
         RunResult r = sylva(args);
         ASSERT_EQ(r.exitCode, 0) << r.err;
     }
     // The same pixels at 4 bytes a value instead of 2: noisy radiance compresses little.
-    EXPECT_GT(double(fs::file_size(out("float.exr"))), 1.3 * double(fs::file_size(out("half.exr"))));
+    EXPECT_GT(double(fs::file_size(out("float.exr"))),
+              1.3 * double(fs::file_size(out("half.exr"))));
     sylva::lsys::Result<sylva::render::Image> a = sylva::render::readImage(out("half.exr"));
     sylva::lsys::Result<sylva::render::Image> b = sylva::render::readImage(out("float.exr"));
     ASSERT_TRUE(a.ok() && b.ok());
@@ -427,7 +430,8 @@ TEST_F(RenderCli, InterruptLeavesNoPartialFile) {
         SYLVA_BIN, {"render", "--size", "2048x2048", "--spp", "1024", "-o", out("big.png")},
         outPath, errPath);
     ASSERT_GE(child.pid, 0);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ASSERT_TRUE(sylva::testing::waitUntilCatching(child, SIGINT)) << "the program never caught it";
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
     ASSERT_EQ(kill(child.pid, SIGINT), 0);
     const auto stopped = std::chrono::steady_clock::now();
     const int status = sylva::testing::finish(child);
