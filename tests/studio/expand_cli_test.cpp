@@ -220,7 +220,9 @@ TEST_F(ExpandCli, AllStepsOutputIsStreamedNotHeldInMemory) {
     ASSERT_EQ(got.size(), 20001u);
     EXPECT_EQ(got[0], "A");
     EXPECT_EQ(got[3], "AFFF");
-    EXPECT_EQ(got[20000], "A" + std::string(20000, 'F'));
+    std::string expected(20001, 'F');  // A then 20,000 F (built in place: GCC 12 warns
+    expected[0] = 'A';                 // falsely on "A" + std::string)
+    EXPECT_EQ(got[20000], expected);
     EXPECT_EQ(last.out, got[20000] + "\n");
     ASSERT_GT(peakResident(all.err), 0) << all.err;
     EXPECT_LT(peakResident(all.err) - peakResident(last.err), 16.0 * (1 << 20))

@@ -30,16 +30,9 @@
 namespace {
 
 namespace fs = std::filesystem;
+using sylva::testing::contains;
+using sylva::testing::readFile;
 using sylva::testing::RunResult;
-
-bool contains(const std::string& text, std::string_view part) {
-    return text.find(part) != std::string::npos;
-}
-
-std::string readFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 const std::string kExamples = SYLVA_EXAMPLES_DIR;
 const std::string kSmall = kExamples + "/abop/fig2_8.lsys";

@@ -4,6 +4,7 @@
 /// three.js (scripts/threejs-check.sh); CTest labels them `turtle`, the others `studio`.
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -12,9 +13,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
-#include <cstdlib>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -27,30 +28,20 @@
 #include <system_error>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "process.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using sylva::testing::contains;
 using sylva::testing::lines;
 using sylva::testing::lower;
+using sylva::testing::readFile;
 using sylva::testing::run;
 using sylva::testing::RunResult;
 
 /// Runs the sylva binary under test.
 RunResult sylva(const std::vector<std::string>& args) { return run(SYLVA_BIN, args); }
-
-
-bool contains(const std::string& text, std::string_view part) {
-    return text.find(part) != std::string::npos;
-}
-
-std::string readFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 uint32_t littleEndian32(const std::string& bytes, size_t at) {
     uint32_t v = 0;
@@ -83,7 +74,7 @@ const std::string kFig124a = std::string(SYLVA_EXAMPLES_DIR) + "/abop/fig1_24a.l
 
 /// Each test gets a fresh directory for its grammar and output files, removed afterwards.
 class MeshCli : public sylva::testing::TempDirTest {
-protected:
+  protected:
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
     /// The names of every entry in the test's directory (temporary files included).
     std::set<std::string> entries() const {
@@ -143,11 +134,16 @@ TEST_F(MeshCli, ObjHasVerticesNormalsUvsAndFacesInTheCountsStatsReports) {
     std::set<std::string> used;
     bool badIndex = false;
     for (const std::string& line : lines(readFile(out))) {
-        if (line.rfind("v ", 0) == 0) ++v;
-        else if (line.rfind("vn ", 0) == 0) ++vn;
-        else if (line.rfind("vt ", 0) == 0) ++vt;
-        else if (line.rfind("mtllib ", 0) == 0) mtllib = line.substr(7);
-        else if (line.rfind("usemtl ", 0) == 0) used.insert(line.substr(7));
+        if (line.rfind("v ", 0) == 0)
+            ++v;
+        else if (line.rfind("vn ", 0) == 0)
+            ++vn;
+        else if (line.rfind("vt ", 0) == 0)
+            ++vt;
+        else if (line.rfind("mtllib ", 0) == 0)
+            mtllib = line.substr(7);
+        else if (line.rfind("usemtl ", 0) == 0)
+            used.insert(line.substr(7));
         else if (line.rfind("f ", 0) == 0) {
             ++faces;
             std::istringstream in(line.substr(2));
@@ -258,10 +254,10 @@ TEST_F(MeshCli, MissingGrammarFileExitsWith2) {
 
 /// Loads a .glb written by `sylva mesh` in three.js (GLTFLoader under Node) and checks the
 /// skinned mesh and skeleton against counts derived from the grammar by hand (bones: the F
-/// drawn outside polygons), which `--stats` must report too. three is installed from npm on first use; a
-/// machine where that fails fails these tests (the script exits 77), never skips them.
+/// drawn outside polygons), which `--stats` must report too. three is installed from npm on first
+/// use; a machine where that fails fails these tests (the script exits 77), never skips them.
 class MeshThreejs : public MeshCli {
-protected:
+  protected:
     void loadInThreejs(const std::string& grammar, const std::vector<std::string>& options,
                        uint64_t bones, uint64_t roots, uint64_t skinnedMeshes) {
         const std::string out = path("plant.glb");
@@ -274,9 +270,8 @@ protected:
         EXPECT_EQ(*stats.bones, bones) << r.err;
         const RunResult check =
             run("/bin/bash", {std::string(SYLVA_SOURCE_DIR) + "/scripts/threejs-check.sh", out,
-                              "--bones", std::to_string(bones), "--roots",
-                              std::to_string(roots), "--skinned-meshes",
-                              std::to_string(skinnedMeshes)});
+                              "--bones", std::to_string(bones), "--roots", std::to_string(roots),
+                              "--skinned-meshes", std::to_string(skinnedMeshes)});
         EXPECT_EQ(check.exitCode, 0)
             << (check.exitCode == 77 ? "three.js could not be installed\n" : "") << check.out
             << check.err;
@@ -297,9 +292,8 @@ TEST_F(MeshThreejs, AJumpStartsASecondRootBone) {
 TEST_F(MeshThreejs, TwoMaterialsAreTwoSkinnedMeshesOnOneSkeleton) {
     // A second color on the branch and a square leaf polygon (bark of two colors, one leaf
     // material): three makes one SkinnedMesh per glTF primitive, all on the one skeleton.
-    loadInThreejs(
-        write("colors.lsys", "axiom: F[+F;F]F{.+(90)f.+(90)f.+(90)f.}\nendlsystem\n"),
-        {"--subdiv", "1"}, 4, 1, 3);  // F, +F, ;F in the branch, F after it: 4 bones
+    loadInThreejs(write("colors.lsys", "axiom: F[+F;F]F{.+(90)f.+(90)f.+(90)f.}\nendlsystem\n"),
+                  {"--subdiv", "1"}, 4, 1, 3);  // F, +F, ;F in the branch, F after it: 4 bones
 }
 
 }  // namespace

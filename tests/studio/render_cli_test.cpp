@@ -29,21 +29,14 @@
 namespace {
 
 namespace fs = std::filesystem;
+using sylva::testing::contains;
+using sylva::testing::readFile;
 using sylva::testing::RunResult;
 using sylva::testing::TempDirTest;
 
 /// Runs the sylva binary under test.
 RunResult sylva(const std::vector<std::string>& args) {
     return sylva::testing::run(SYLVA_BIN, args);
-}
-
-bool contains(const std::string& text, std::string_view part) {
-    return text.find(part) != std::string::npos;
-}
-
-std::string readFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 const std::string kExamples = SYLVA_EXAMPLES_DIR;
