@@ -257,14 +257,19 @@ int runRender(const RenderOptions& o) {
                                                    scene.settings.aovs ? kAovChannels : 0);
     if (limit.bytes > 0 && imageBytes >= limit.bytes) {
         printError(scene.output,
-                   overMemoryLimit(fmt::format("a {}x{} image{}", scene.settings.width,
-                                               scene.settings.height,
-                                               scene.settings.aovs ? " with --aovs" : ""),
-                                   imageBytes, limit, "lower --size"));
+                   overMemoryLimit(
+                       fmt::format("a {}x{} image{}", scene.settings.width, scene.settings.height,
+                                   scene.settings.aovs ? " with --aovs" : ""),
+                       imageBytes, limit, "lower --size"));
         return kExitRuntime;
     }
 
-    // 2. The plants and the scene.
+    // 2. The plants and the scene. Every grammar of the scene is read and checked first, so
+    // that an error in the last plant's file is reported before minutes go into the first.
+    bool grammarsOk = true;
+    for (const ScenePlant& p : scene.plants)
+        if (!p.request.file.empty() && !loadGrammar(p.request.file)) grammarsOk = false;
+    if (!grammarsOk) return kExitInput;
     render::Scene world;
     std::vector<uint32_t> plantIds;
     for (ScenePlant& p : scene.plants) {

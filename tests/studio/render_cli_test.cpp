@@ -77,6 +77,21 @@ TEST_F(RenderCli, UnknownSceneKeyNamesFileLineAndColumn) {
     EXPECT_TRUE(contains(r.err, "  samples = 4\n  ^\n")) << r.err;  // the line and a caret
 }
 
+TEST_F(RenderCli, EveryGrammarOfASceneIsCheckedBeforeAnyPlantIsBuilt) {
+    // The first plant's derivation fails at step 1 (exit 1), the second's grammar does not
+    // parse (exit 2): the grammars are read before any plant is built, so the second's error
+    // is what stops the render.
+    write("nan.lsys", "derivation length: 1\naxiom: F(0)\nF(x) --> F(sqrt(x-1))\n");
+    const std::string bad = write("bad.lsys", "axiom: F\nF --> F(\n");
+    const std::string scene =
+        write("scene.toml",
+              "[[plant]]\nname = \"a\"\ngrammar = \"nan.lsys\"\n[[plant]]\nname = \"b\"\n"
+              "grammar = \"bad.lsys\"\n[[instance]]\nplant = \"a\"\n[[instance]]\n"
+              "plant = \"b\"\n");
+    expectInputError({"render", scene, "-o", out("a.png")}, bad + ":2:8: error: unmatched '('",
+                     {"scene.toml", "nan.lsys", "bad.lsys"});
+}
+
 TEST_F(RenderCli, WrongTypeInSceneFile) {
     const std::string scene = write("scene.toml", "[render]\nsize = [64, \"48\"]\n");
     expectInputError({"render", scene, "-o", out("a.png")},
