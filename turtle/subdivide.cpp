@@ -63,7 +63,7 @@ struct FlatStencils {
 };
 
 /// Copies OpenSubdiv stencil `s` as the next row of `t`.
-void appendStencil(FlatStencils& t, const Far::StencilTable& st, int s) {
+void appendStencil(FlatStencils& t, const Far::StencilTableReal<float>& st, int s) {
     Far::Stencil st1 = st.GetStencil(s);
     const int n = st1.GetSize();
     const Far::Index* idx = st1.GetVertexIndices();
@@ -103,11 +103,11 @@ struct Refinement::Impl {
     std::vector<uint8_t> baseValueShift;
 
     // Output mesh layout.
-    std::vector<uint32_t> outToVertex;  // output vertex -> refined vertex (last level)
-    FlatStencils vertexStencils;        // per output vertex
-    FlatStencils varyingStencils;       // per refined vertex (not per output vertex)
-    std::vector<uint32_t> triangles;    // output vertex indices, 3 per triangle
-    std::vector<uint32_t> triangleFace; // cage face of each triangle
+    std::vector<uint32_t> outToVertex;   // output vertex -> refined vertex (last level)
+    FlatStencils vertexStencils;         // per output vertex
+    FlatStencils varyingStencils;        // per refined vertex (not per output vertex)
+    std::vector<uint32_t> triangles;     // output vertex indices, 3 per triangle
+    std::vector<uint32_t> triangleFace;  // cage face of each triangle
     // Refined faces in refined-vertex numbering, for normals.
     std::vector<uint32_t> faceStart{0};
     std::vector<uint32_t> faceVerts;
@@ -123,9 +123,7 @@ Refinement::Refinement(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 int Refinement::level() const { return impl_ ? impl_->level : 0; }
 size_t Refinement::cageVertexCount() const { return impl_ ? impl_->cageVertices : 0; }
 size_t Refinement::refinedVertexCount() const { return impl_ ? impl_->outToVertex.size() : 0; }
-size_t Refinement::refinedTriangleCount() const {
-    return impl_ ? impl_->triangles.size() / 3 : 0;
-}
+size_t Refinement::refinedTriangleCount() const { return impl_ ? impl_->triangles.size() / 3 : 0; }
 size_t Refinement::stencilEntryCount() const {
     return impl_ ? impl_->vertexStencils.indices.size() : 0;
 }
@@ -133,9 +131,12 @@ size_t Refinement::stencilEntryCount() const {
 uint64_t refinedTriangleCount(const Cage& cage, int level) {
     uint64_t total = 0;
     for (uint32_t n : cage.faceSize) {
-        if (level == 0) total += n >= 3 ? n - 2 : 0;
-        else if (n == 4) total += 2ull << (2 * level);
-        else total += 2ull * n << (2 * (level - 1));
+        if (level == 0)
+            total += n >= 3 ? n - 2 : 0;
+        else if (n == 4)
+            total += 2ull << (2 * level);
+        else
+            total += 2ull * n << (2 * (level - 1));
     }
     return total;
 }
@@ -155,8 +156,8 @@ lsys::Result<Refinement> buildRefinement(const Cage& cage, int level) {
         return result;
     }
     if (nv > 0x7fffffffu || cage.faceIndices.size() > 0x7fffffffu) {
-        fail(fmt::format("the cage is too large for OpenSubdiv ({} vertices, {} face indices)",
-                         nv, cage.faceIndices.size()));
+        fail(fmt::format("the cage is too large for OpenSubdiv ({} vertices, {} face indices)", nv,
+                         cage.faceIndices.size()));
         return result;
     }
     if (!cage.uvs.empty() && cage.uvs.size() != nv)
@@ -273,27 +274,31 @@ lsys::Result<Refinement> buildRefinement(const Cage& cage, int level) {
     impl->refinedVertices = static_cast<size_t>(refinedVerts);
 
     // Stencils for the last level's vertices, from the control vertices.
-    auto makeTable = [&](Far::StencilTableFactory::Mode mode) {
-        Far::StencilTableFactory::Options so;
+    // The float factory's own type: Far::StencilTableFactory::Create downcasts the table it
+    // builds (a StencilTableReal<float>) to StencilTable, which is undefined behaviour that
+    // UBSan's vptr check reports.
+    using StencilFactory = Far::StencilTableFactoryReal<float>;
+    using Table = Far::StencilTableReal<float>;
+    auto makeTable = [&](StencilFactory::Mode mode) {
+        StencilFactory::Options so;
         so.interpolationMode = mode;
         so.generateOffsets = true;
         so.generateControlVerts = false;
         so.generateIntermediateLevels = false;
         so.factorizeIntermediateLevels = true;
         so.maxLevel = static_cast<unsigned>(level);
-        return std::unique_ptr<const Far::StencilTable>(
-            Far::StencilTableFactory::Create(refiner, so));
+        return std::unique_ptr<const Table>(StencilFactory::Create(refiner, so));
     };
-    std::unique_ptr<const Far::StencilTable> vertexTable, varyingTable;
+    std::unique_ptr<const Table> vertexTable, varyingTable;
     if (level > 0) {
-        vertexTable = makeTable(Far::StencilTableFactory::INTERPOLATE_VERTEX);
-        varyingTable = makeTable(Far::StencilTableFactory::INTERPOLATE_VARYING);
+        vertexTable = makeTable(StencilFactory::INTERPOLATE_VERTEX);
+        varyingTable = makeTable(StencilFactory::INTERPOLATE_VARYING);
         if (!vertexTable || !varyingTable || vertexTable->GetNumStencils() != refinedVerts ||
             varyingTable->GetNumStencils() != refinedVerts) {
             if (messages.empty())
-                messages.push_back(fmt::format(
-                    "OpenSubdiv built {} stencils for {} refined vertices",
-                    vertexTable ? vertexTable->GetNumStencils() : 0, refinedVerts));
+                messages.push_back(
+                    fmt::format("OpenSubdiv built {} stencils for {} refined vertices",
+                                vertexTable ? vertexTable->GetNumStencils() : 0, refinedVerts));
             for (std::string& m : messages) fail(std::move(m));
             return result;
         }
@@ -321,13 +326,17 @@ lsys::Result<Refinement> buildRefinement(const Cage& cage, int level) {
     vs.offsets.reserve(impl->outToVertex.size() + 1);
     if (level > 0) vs.indices.reserve(vertexTable->GetControlIndices().size() + 64);
     for (uint32_t v : impl->outToVertex) {
-        if (level == 0) vs.appendIdentity(v);
-        else appendStencil(vs, *vertexTable, static_cast<int>(v));
+        if (level == 0)
+            vs.appendIdentity(v);
+        else
+            appendStencil(vs, *vertexTable, static_cast<int>(v));
     }
     FlatStencils& ys = impl->varyingStencils;
     for (int v = 0; v < refinedVerts; ++v) {
-        if (level == 0) ys.appendIdentity(static_cast<uint32_t>(v));
-        else appendStencil(ys, *varyingTable, v);
+        if (level == 0)
+            ys.appendIdentity(static_cast<uint32_t>(v));
+        else
+            appendStencil(ys, *varyingTable, v);
     }
 
     // Cage face of every refined face, then triangles (quads split along 0-2, n-gons fanned).
@@ -472,8 +481,10 @@ SkinnedMesh refine(const Cage& cage, const Refinement& r) {
                 const uint16_t bone = cage.joints[c][j];
                 auto it = std::find_if(acc.begin(), acc.end(),
                                        [&](const auto& e) { return e.first == bone; });
-                if (it == acc.end()) acc.emplace_back(bone, wj);
-                else it->second += wj;
+                if (it == acc.end())
+                    acc.emplace_back(bone, wj);
+                else
+                    it->second += wj;
             }
         }
         std::sort(acc.begin(), acc.end(), [](const auto& a, const auto& b) {
