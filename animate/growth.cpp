@@ -27,12 +27,6 @@ namespace {
 using glm::dquat;
 using glm::dvec3;
 
-lsys::Diagnostic error(std::string message) {
-    lsys::Diagnostic d;
-    d.message = std::move(message);
-    return d;
-}
-
 // A rigid transform in double: the interpolation composes transforms down chains hundreds of
 // bones deep, and in float the round-off of the composition would exceed the 1e-5 agreement
 // with the derived steps' own geometry at the ends of a step.
@@ -176,17 +170,12 @@ std::vector<uint32_t> organVertexStart(const turtle::Plant& plant,
     return start;
 }
 
-// Each bone's continuation: its first child of the same order (the axes of buildTubes).
+// 1 for each bone that continues its parent's axis (turtle::axisContinuations).
 std::vector<char> continuesParent(const turtle::Skeleton& sk) {
     std::vector<char> continues(sk.size(), 0);
-    std::vector<char> taken(sk.size(), 0);
-    for (size_t b = 0; b < sk.size(); ++b) {
-        const int32_t p = sk.parent[b];
-        if (p >= 0 && !taken[p] && sk.order[b] == sk.order[p]) {
-            taken[p] = 1;
-            continues[b] = 1;
-        }
-    }
+    const std::vector<int32_t> next = turtle::axisContinuations(sk);
+    for (size_t b = 0; b < sk.size(); ++b)
+        if (next[b] >= 0) continues[size_t(next[b])] = 1;
     return continues;
 }
 
@@ -382,18 +371,18 @@ lsys::Result<GrowthStep> makeGrowthStep(turtle::Plant plant, const lsys::LString
                                         bool firstStep) {
     lsys::Result<GrowthStep> r;
     if (homomorphism && interpreted.origin.size() != interpreted.size()) {
-        r.diagnostics.push_back(
-            error("growth: the interpreted string has no provenance (derive with provenance on)"));
+        r.diagnostics.push_back(lsys::Diagnostic::general(
+            "growth: the interpreted string has no provenance (derive with provenance on)"));
         return r;
     }
     if (!homomorphism && interpreted.size() != derived.size()) {
-        r.diagnostics.push_back(
-            error("growth: without a homomorphism the interpreted string must be the derived one"));
+        r.diagnostics.push_back(lsys::Diagnostic::general(
+            "growth: without a homomorphism the interpreted string must be the derived one"));
         return r;
     }
     if (!firstStep && derived.origin.size() != derived.size()) {
-        r.diagnostics.push_back(
-            error("growth: the derived string has no provenance (derive with provenance on)"));
+        r.diagnostics.push_back(lsys::Diagnostic::general(
+            "growth: the derived string has no provenance (derive with provenance on)"));
         return r;
     }
     GrowthStep step;
@@ -413,8 +402,8 @@ lsys::Result<GrowthStep> makeGrowthStep(turtle::Plant plant, const lsys::LString
     };
     if (!lineage(plant.skeleton.module, step.boneModule, step.boneOrigin) ||
         !lineage(plant.organs.module, step.organModule, step.organOrigin)) {
-        r.diagnostics.push_back(
-            error("growth: a bone or organ names a module outside the interpreted string"));
+        r.diagnostics.push_back(lsys::Diagnostic::general(
+            "growth: a bone or organ names a module outside the interpreted string"));
         return r;
     }
     step.plant = std::move(plant);
@@ -559,7 +548,8 @@ lsys::Result<GrowthSequence> GrowthSequence::create(std::vector<GrowthStep> step
                                                     GrowthOptions options) {
     lsys::Result<GrowthSequence> r;
     if (steps.empty()) {
-        r.diagnostics.push_back(error("growth: a sequence needs at least one plant"));
+        r.diagnostics.push_back(
+            lsys::Diagnostic::general("growth: a sequence needs at least one plant"));
         return r;
     }
     for (size_t i = 0; i < steps.size(); ++i) {
@@ -568,15 +558,16 @@ lsys::Result<GrowthSequence> GrowthSequence::create(std::vector<GrowthStep> step
             s.boneOrigin.size() != s.plant.skeleton.size() ||
             s.organModule.size() != s.plant.organs.size() ||
             s.organOrigin.size() != s.plant.organs.size()) {
-            r.diagnostics.push_back(error("growth: step " + std::to_string(i) +
+            r.diagnostics.push_back(
+                lsys::Diagnostic::general("growth: step " + std::to_string(i) +
                                           ": the provenance arrays do not fit its plant"));
             return r;
         }
     }
     if (options.subdivisionLevel < 0 || options.subdivisionLevel > turtle::kMaxSubdivisionLevel) {
-        r.diagnostics.push_back(error("growth: subdivision level " +
-                                      std::to_string(options.subdivisionLevel) + " is outside 0.." +
-                                      std::to_string(turtle::kMaxSubdivisionLevel)));
+        r.diagnostics.push_back(lsys::Diagnostic::general(
+            "growth: subdivision level " + std::to_string(options.subdivisionLevel) +
+            " is outside 0.." + std::to_string(turtle::kMaxSubdivisionLevel)));
         return r;
     }
     GrowthSequence seq;
@@ -622,8 +613,9 @@ size_t GrowthSequence::topologyBuilds() const { return impl_->builds; }
 std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
     Impl& m = *impl_;
     if (step >= m.topology.size())
-        return {error("growth: step " + std::to_string(step) + " is outside 0.." +
-                      std::to_string(m.topology.size()) + ")")};
+        return {lsys::Diagnostic::general("growth: step " + std::to_string(step) +
+                                          " is outside 0.." + std::to_string(m.topology.size()) +
+                                          ")")};
     if (m.topology[step]) return {};
     const turtle::Plant& plant = m.steps[step + 1].plant;
     auto t = std::make_unique<StepTopology>();
@@ -635,9 +627,10 @@ std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
         // Organs are a few hundred triangles each at most; the refined cage is the bulk.
         const uint64_t triangles = turtle::refinedTriangleCount(cage, m.options.subdivisionLevel);
         if (triangles > m.options.maxTriangles)
-            return {error("growth: step " + std::to_string(step) + "'s tubes would have " +
-                          std::to_string(triangles) + " triangles, over the limit of " +
-                          std::to_string(m.options.maxTriangles))};
+            return {lsys::Diagnostic::general("growth: step " + std::to_string(step) +
+                                              "'s tubes would have " + std::to_string(triangles) +
+                                              " triangles, over the limit of " +
+                                              std::to_string(m.options.maxTriangles))};
     }
     if (cage.faceCount() > 0) {
         lsys::Result<turtle::Refinement> r =
@@ -651,10 +644,10 @@ std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
     const turtle::SkinnedMesh organs = turtle::buildOrgans(plant, m.options.organs);
     t->organVertexStart = organVertexStart(plant, m.options.organs);
     if (t->organVertexStart.back() != organs.vertexCount())
-        return {error("growth: the organ mesh has " + std::to_string(organs.vertexCount()) +
-                      " vertices where its organs account for " +
-                      std::to_string(t->organVertexStart.back()) +
-                      " (turtle::buildOrgans changed its layout)")};
+        return {lsys::Diagnostic::general(
+            "growth: the organ mesh has " + std::to_string(organs.vertexCount()) +
+            " vertices where its organs account for " + std::to_string(t->organVertexStart.back()) +
+            " (turtle::buildOrgans changed its layout)")};
     turtle::appendMesh(t->mesh, organs);
     t->dyingVertices = t->mesh.vertexCount();
     const StepGeometry& g = m.geometry[step];
@@ -665,7 +658,8 @@ std::vector<lsys::Diagnostic> GrowthSequence::prepare(size_t step) {
         turtle::SkinnedMesh mesh = turtle::buildOrgans(dying, m.options.organs);
         t->dyingVertexStart = organVertexStart(dying, m.options.organs);
         if (t->dyingVertexStart.back() != mesh.vertexCount())
-            return {error("growth: the dying organs' mesh does not match their layout")};
+            return {lsys::Diagnostic::general(
+                "growth: the dying organs' mesh does not match their layout")};
         const std::vector<uint16_t> joint = turtle::jointIndices(plant.skeleton);
         for (size_t d = 0; d < g.dyingOrgan.size(); ++d) {
             const int32_t bone = g.dyingBone[d];
@@ -713,9 +707,9 @@ std::vector<lsys::Diagnostic> GrowthSequence::frame(size_t step, double fraction
     const StepTopology& t = *m.topology[step];
     const size_t n = t.mesh.vertexCount();
     if (positions.size() != n || normals.size() != n)
-        return {error("growth: frame buffers of " + std::to_string(positions.size()) + " and " +
-                      std::to_string(normals.size()) + " vertices for a step of " +
-                      std::to_string(n))};
+        return {lsys::Diagnostic::general(
+            "growth: frame buffers of " + std::to_string(positions.size()) + " and " +
+            std::to_string(normals.size()) + " vertices for a step of " + std::to_string(n))};
     const double s = ease(m.options.easing, fraction);
     const turtle::Plant& end = m.steps[step + 1].plant;
     if (m.scratchStep != step) {
@@ -805,7 +799,8 @@ size_t GrowthSequence::stepAt(double time) const {
 std::vector<lsys::Diagnostic> GrowthSequence::frameAt(double time,
                                                       std::span<turtle::Vec3> positions,
                                                       std::span<turtle::Vec3> normals) {
-    if (stepCount() == 0) return {error("growth: a sequence of one plant has no steps")};
+    if (stepCount() == 0)
+        return {lsys::Diagnostic::general("growth: a sequence of one plant has no steps")};
     const size_t k = stepAt(time);
     return frame(k, std::clamp(time - double(k), 0.0, 1.0), positions, normals);
 }

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "turtle/skeleton.h"
+#include "turtle/tubes.h"
 
 namespace sylva::animate {
 
@@ -58,20 +59,18 @@ Rig buildRig(const turtle::Skeleton& s) {
         rig.stiffness[b] = std::max(1e-12f, rel * rel * rel * rel);
     }
 
-    // Names along axes, with the rule of turtle::buildTubes: a bone continues its parent's
-    // axis when it is the parent's first child of the same order.
+    // Names along axes, the axes of turtle::buildTubes (turtle::axisContinuations).
     rig.name.resize(n);
     std::vector<std::string> axis(n);  // the axis name of each bone
     std::vector<uint32_t> along(n, 0), branches(n, 0);
-    std::vector<char> continued(n, 0);
+    const std::vector<int32_t> next = turtle::axisContinuations(s);
     uint32_t roots = 0;
     for (size_t b = 0; b < n; ++b) {
         const int32_t p = s.parent[b];
         if (p < 0) {
             axis[b] = 'r';
             axis[b] += std::to_string(roots++);
-        } else if (!continued[size_t(p)] && s.order[b] == s.order[size_t(p)]) {
-            continued[size_t(p)] = 1;
+        } else if (next[size_t(p)] == int32_t(b)) {
             axis[b] = axis[size_t(p)];
             along[b] = along[size_t(p)] + 1;
         } else {

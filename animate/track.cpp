@@ -42,11 +42,9 @@ enum Mode : uint8_t {
     kSquad,  // squad over the arcs (coeff[0], coeff[1], angle[0]), (coeff[2], coeff[3], angle[1])
 };
 
-// An error that names no file. lsystem/diagnostic.h has no named constructor for these yet.
+// An error that names no file: the track's name, then what is wrong.
 lsys::Diagnostic trackError(std::string_view name, const std::string& message) {
-    lsys::Diagnostic d;
-    d.message = fmt::format("{}: {}", name, message);
-    return d;
+    return lsys::Diagnostic::general(fmt::format("{}: {}", name, message));
 }
 
 template <class T>

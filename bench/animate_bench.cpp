@@ -130,28 +130,31 @@ animate::SkinInput meshInput(const turtle::SkinnedMesh& m) {
     return {m.positions, m.normals, m.joints, m.weights};
 }
 
-// Linear blend skinning throughput: the refined mesh of Fig 2.6a n=20 at level 0 (the cage
-// itself triangulated: 16.3 M vertices, two influences at joints) skinned directly, with
-// normals, on 1 and 2 threads: memory-bound (72 bytes a vertex read and written).
-void BM_SkinLinear(benchmark::State& state) {
+// Skinning throughput: the refined mesh of Fig 2.6a n=20 at level 0 (the cage itself
+// triangulated: 16.3 M vertices, two influences at joints) skinned directly, with normals, on
+// 1 and 2 threads: memory-bound (72 bytes a vertex read and written). Linear blending or dual
+// quaternions.
+void BM_Skin(benchmark::State& state, animate::SkinMethod method) {
     SkinCase c(millionBones(), meshInput(millionBones().built.mesh), size_t(state.range(0)));
     for (auto _ : state) {
-        animate::skinLinear(c.input, c.matrices, c.positions, c.normals);
+        if (method == animate::SkinMethod::Linear)
+            animate::skinLinear(c.input, c.matrices, c.positions, c.normals);
+        else
+            animate::skinDualQuaternion(c.input, c.dualQuaternions, c.positions, c.normals);
         benchmark::DoNotOptimize(c.positions.data());
     }
     c.report(state);
 }
-BENCHMARK(BM_SkinLinear)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-void BM_SkinDualQuaternion(benchmark::State& state) {
-    SkinCase c(millionBones(), meshInput(millionBones().built.mesh), size_t(state.range(0)));
-    for (auto _ : state) {
-        animate::skinDualQuaternion(c.input, c.dualQuaternions, c.positions, c.normals);
-        benchmark::DoNotOptimize(c.positions.data());
-    }
-    c.report(state);
-}
-BENCHMARK(BM_SkinDualQuaternion)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Skin, Linear, animate::SkinMethod::Linear)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Skin, DualQuaternion, animate::SkinMethod::DualQuaternion)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Compute throughput with the data in cache: the default tree's cage (6.6 k vertices, two
 // influences at each joint ring), positions only, over and over on one thread.

@@ -27,6 +27,13 @@ struct Diagnostic {
                                 ///< line is kept only around the column (see lineTextCol)
     uint32_t lineTextCol = 1;   ///< the column of lineText's first byte
     bool lineTextMore = false;  ///< the line goes on past the end of lineText
+
+    /// An error that involves no file (no position, no source line).
+    static Diagnostic general(std::string message) {
+        Diagnostic d;
+        d.message = std::move(message);
+        return d;
+    }
 };
 
 /// Keeps only the part of a long source line around byte column `col` (1-based) in

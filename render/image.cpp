@@ -3,12 +3,12 @@
 
 #include "render/image.h"
 
-#include <fmt/format.h>
-
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -50,10 +50,14 @@ Image makeImage(int width, int height, const std::vector<std::string>& extra) {
 lsys::Result<ImageFormat> formatForPath(const fs::path& path) {
     const std::string ext = lowerExtension(path);
     lsys::Result<ImageFormat> r;
-    if (ext == ".png") r.value = ImageFormat::Png;
-    else if (ext == ".jpg" || ext == ".jpeg") r.value = ImageFormat::Jpeg;
-    else if (ext == ".tif" || ext == ".tiff") r.value = ImageFormat::Tiff;
-    else if (ext == ".exr") r.value = ImageFormat::Exr;
+    if (ext == ".png")
+        r.value = ImageFormat::Png;
+    else if (ext == ".jpg" || ext == ".jpeg")
+        r.value = ImageFormat::Jpeg;
+    else if (ext == ".tif" || ext == ".tiff")
+        r.value = ImageFormat::Tiff;
+    else if (ext == ".exr")
+        r.value = ImageFormat::Exr;
     else
         r.diagnostics.push_back(error(
             path, fmt::format("cannot write images of type '{}': the output must end in .png, "
@@ -86,8 +90,8 @@ std::vector<uint8_t> displayBytes(const Image& image, float exposure) {
             // Radiance is premultiplied by coverage: divide before the curve, so edges against
             // a transparent background keep their color (straight alpha, as PNG stores it).
             const float v = a > 0 ? p[c] / a : 0.0f;
-            out[i * 4 + c] = static_cast<uint8_t>(
-                std::lround(srgbEncode(toneMap(v * scale)) * 255.0f));
+            out[i * 4 + c] =
+                static_cast<uint8_t>(std::lround(srgbEncode(toneMap(v * scale)) * 255.0f));
         }
         out[i * 4 + 3] = static_cast<uint8_t>(std::lround(a * 255.0f));
     }
@@ -116,8 +120,8 @@ std::vector<lsys::Diagnostic> writeImage(const fs::path& path, const Image& imag
 
     std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path.string());
     if (!out)
-        return {error(path, fmt::format("OpenImageIO cannot write this format: {}",
-                                        OIIO::geterror()))};
+        return {
+            error(path, fmt::format("OpenImageIO cannot write this format: {}", OIIO::geterror()))};
     lsys::Result<turtle::OutputFile> file = turtle::OutputFile::create(path);
     if (!file.ok()) return file.diagnostics;
     // OpenImageIO writes into the temporary through our stream (it never names or opens a
@@ -239,11 +243,10 @@ lsys::Result<ImageComparison> compareImages(const Image& a, const Image& b, floa
         return r;
     }
     const OIIO::ImageBuf A = toBuf(a), B = toBuf(b);
-    const OIIO::ImageBufAlgo::CompareResults c =
-        OIIO::ImageBufAlgo::compare(A, B, limit, limit);
+    const OIIO::ImageBufAlgo::CompareResults c = OIIO::ImageBufAlgo::compare(A, B, limit, limit);
     // (CompareResults::error is also raised by failing pixels, so it is not consulted.)
     if (A.has_error() || B.has_error()) {
-        r.diagnostics.push_back(lsys::Diagnostic{"", 0, 0, "the images cannot be compared", ""});
+        r.diagnostics.push_back(lsys::Diagnostic::general("the images cannot be compared"));
         return r;
     }
     ImageComparison out;

@@ -10,11 +10,11 @@
 #include "render/render.h"
 
 #include <fmt/format.h>
+#include <pmmintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <xmmintrin.h>
-#include <pmmintrin.h>
 
 #include <algorithm>
 #include <chrono>
@@ -36,7 +36,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 /// the bounce): a jittered grid when spp is a perfect square, otherwise Latin hypercube
 /// strata (Shirley; Chiu et al.), made once per render from the seed.
 class SamplePattern {
-public:
+  public:
     static constexpr int kPairs = 4;
 
     SamplePattern(int spp, uint64_t seed) : spp_(spp), values_(size_t(spp) * kPairs * 2) {
@@ -93,7 +93,7 @@ public:
         return out;
     }
 
-private:
+  private:
     int spp_;
     std::vector<float> values_;
 };
@@ -109,9 +109,9 @@ struct ShadeContext {
     Sky sky;
     Ground ground;
     float groundY;
-    float hazeDistance;  // 0: none
-    Vec3 groundRadiance; // unshadowed, for rays that reach the ground from a plant
-    float groundScale;   // noise cells per world unit
+    float hazeDistance;   // 0: none
+    Vec3 groundRadiance;  // unshadowed, for rays that reach the ground from a plant
+    float groundScale;    // noise cells per world unit
     float eps;
     int bounces;
 };
@@ -144,8 +144,8 @@ float groundNoise(float x, float z) {
         const int i1 = (i + 1) & 255, j1 = (j + 1) & 255;
         float tx = x - fx, tz = z - fz;
         tx = tx * tx * (3 - 2 * tx), tz = tz * tz * (3 - 2 * tz);
-        const float a = lattice[j * 256 + i], b = lattice[j * 256 + i1],
-                    c = lattice[j1 * 256 + i], d = lattice[j1 * 256 + i1];
+        const float a = lattice[j * 256 + i], b = lattice[j * 256 + i1], c = lattice[j1 * 256 + i],
+                    d = lattice[j1 * 256 + i1];
         return (a * (1 - tx) + b * tx) * (1 - tz) + (c * (1 - tx) + d * tx) * tz;
     };
     return 0.4f * octave(x, z) + 0.35f * octave(x * 3.7f + 17.0f, z * 3.7f - 5.0f) +
@@ -154,9 +154,9 @@ float groundNoise(float x, float z) {
 
 /// A surface point ready for shading.
 struct Surface {
-    Vec3 p;        // position
-    Vec3 n;        // shading normal, on the side the ray came from
-    Vec3 ng;       // geometric normal, same side
+    Vec3 p;   // position
+    Vec3 n;   // shading normal, on the side the ray came from
+    Vec3 ng;  // geometric normal, same side
     Material m;
     bool ground = false;
     int bone = -1;
@@ -187,10 +187,9 @@ void plantSurface(const ShadeContext& c, const RTCHit& hit, Vec3 p, Vec3 dir, Su
     const Vec3 &p0 = mesh.positions[tri[0]], &p1 = mesh.positions[tri[1]],
                &p2 = mesh.positions[tri[2]];
     Vec3 ng = cross(p1 - p0, p2 - p0);
-    Vec3 n = mesh.normals.empty()
-                 ? ng
-                 : mesh.normals[tri[0]] * (1 - hit.u - hit.v) + mesh.normals[tri[1]] * hit.u +
-                       mesh.normals[tri[2]] * hit.v;
+    Vec3 n = mesh.normals.empty() ? ng
+                                  : mesh.normals[tri[0]] * (1 - hit.u - hit.v) +
+                                        mesh.normals[tri[1]] * hit.u + mesh.normals[tri[2]] * hit.v;
     if (nm) {
         const auto& a = *nm;
         auto xf = [&](Vec3 v) {
@@ -376,10 +375,10 @@ RTCHit laneHit(const RTCHit16& h, int k) {
 
 std::vector<lsys::Diagnostic> checkSettings(const RenderSettings& s) {
     std::vector<lsys::Diagnostic> e;
-    auto bad = [&](std::string m) { e.push_back(lsys::Diagnostic{"", 0, 0, std::move(m), ""}); };
+    auto bad = [&](std::string m) { e.push_back(lsys::Diagnostic::general(std::move(m))); };
     if (s.width < 1 || s.height < 1 || s.width > kMaxImageSide || s.height > kMaxImageSide)
-        bad(fmt::format("the image size {}x{} is out of range: each side must be 1 to {}",
-                        s.width, s.height, kMaxImageSide));
+        bad(fmt::format("the image size {}x{} is out of range: each side must be 1 to {}", s.width,
+                        s.height, kMaxImageSide));
     if (s.spp < 1) bad(fmt::format("samples per pixel must be at least 1 (got {})", s.spp));
     if (s.spp > 65536) bad(fmt::format("samples per pixel must be at most 65536 (got {})", s.spp));
     if (s.bounces < 0 || s.bounces > 1)
@@ -418,15 +417,16 @@ std::vector<lsys::Diagnostic> checkTraceable(const Scene& scene, const Camera& c
     if (!within(camera.up)) bad("the camera's up vector", camera.up);
     if (!std::isfinite(camera.height) || std::abs(camera.height) > kMaxTraceCoordinate ||
         !std::isfinite(camera.fovY))
-        e.push_back(lsys::Diagnostic{"", 0, 0,
-                                     fmt::format("the camera's field of view ({:g}) or height "
-                                                 "({:g}) is not finite or too large",
-                                                 camera.fovY, camera.height),
-                                     ""});
+        e.push_back(lsys::Diagnostic::general(
+            fmt::format("the camera's field of view ({:g}) or height ({:g}) is not finite or "
+                        "too large",
+                        camera.fovY, camera.height)));
     const Bounds b = scene.bounds();
     if (!b.empty()) {
-        if (!within(b.min)) bad("a corner of the scene", b.min);
-        else if (!within(b.max)) bad("a corner of the scene", b.max);
+        if (!within(b.min))
+            bad("a corner of the scene", b.min);
+        else if (!within(b.max))
+            bad("a corner of the scene", b.max);
     }
     return e;
 }
@@ -440,7 +440,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     const Scene::Impl& sc = scene.impl();
     if (!sc.built || !sc.top.get()) {
         result.diagnostics.push_back(
-            lsys::Diagnostic{"", 0, 0, "the scene must be committed before rendering", ""});
+            lsys::Diagnostic::general("the scene must be committed before rendering"));
         return result;
     }
     result.diagnostics = checkTraceable(scene, camera);
@@ -467,7 +467,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
     c.sky = env.sky;
     c.ground = env.ground;
     c.groundY = groundHeight(env.ground, sc.bounds);
-    c.hazeDistance = env.ground.hazeDistance > 0   ? env.ground.hazeDistance
+    c.hazeDistance = env.ground.hazeDistance > 0    ? env.ground.hazeDistance
                      : env.ground.hazeDistance == 0 ? sc.sceneScale * 60.0f
                                                     : 0.0f;
     {
@@ -480,8 +480,8 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
             const Vec3 d{std::sqrt(1 - cosT * cosT), cosT, 0};
             skyE += skyRadiance(c, d) * (cosT * 2 * kPi / n);
         }
-        c.groundRadiance = env.ground.color * (1.0f / kPi) *
-                           (c.sunIrradiance * std::max(c.sunDir.y, 0.0f) + skyE);
+        c.groundRadiance =
+            env.ground.color * (1.0f / kPi) * (c.sunIrradiance * std::max(c.sunDir.y, 0.0f) + skyE);
     }
     c.eps = sc.sceneScale * 2e-5f;
     c.groundScale = 12.0f / sc.sceneScale;
@@ -540,8 +540,8 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                             const float sx = (2 * (px + 0.5f + sampleTent(fx)) / W - 1);
                             const float sy = (1 - 2 * (py + 0.5f + sampleTent(fy)) / H);
                             if (ortho)
-                                cam.origin = camera.position + u * (sx * halfH * aspect) +
-                                             v * (sy * halfH);
+                                cam.origin =
+                                    camera.position + u * (sx * halfH * aspect) + v * (sy * halfH);
                             else
                                 cam.dir = normalize(u * (sx * tanY * aspect) + v * (sy * tanY) - w);
                         }
@@ -620,8 +620,10 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                         const auto [h1, h2] = pattern.get(scramble[k], s, 2);
                         const float choice = toUnit(key(pixelKey[k], uint64_t(s) + 7777));
                         if (!indirectRay(c, surf[k], h1, h2, choice, rays[k], weight[k])) continue;
-                        if (c.bounces == 0 || surf[k].ground) query[k] = -1;
-                        else trace[k] = -1;
+                        if (c.bounces == 0 || surf[k].ground)
+                            query[k] = -1;
+                        else
+                            trace[k] = -1;
                     }
                     occluded16(c, query, rays, nIndirect, nCulled);
                     for (int k = 0; k < 16; ++k)
@@ -651,8 +653,8 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
                             const PendingRay& r = rays[k];
                             Surface s2;
                             if (bh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-                                plantSurface(c, laneHit(bh.hit, k), r.origin + r.dir * bh.ray.tfar[k],
-                                             r.dir, s2);
+                                plantSurface(c, laneHit(bh.hit, k),
+                                             r.origin + r.dir * bh.ray.tfar[k], r.dir, s2);
                             } else if (r.tfar < kInf) {
                                 s2.p = r.origin + r.dir * r.tfar;
                                 s2.n = s2.ng = {0, 1, 0};
@@ -723,7 +725,7 @@ lsys::Result<Image> render(const Scene& scene, const Camera& camera, const Envir
         stats->culledRays = culledRays;
     }
     if (cancelled) {
-        result.diagnostics.push_back(lsys::Diagnostic{"", 0, 0, "the render was cancelled", ""});
+        result.diagnostics.push_back(lsys::Diagnostic::general("the render was cancelled"));
         return result;
     }
     result.value = std::move(image);

@@ -17,8 +17,8 @@ namespace {
 void onDeviceError(void* user, RTCError code, const char* message) {
     auto* impl = static_cast<Scene::Impl*>(user);
     std::lock_guard<std::mutex> lock(impl->errorMutex);
-    impl->errors.push_back(fmt::format("Embree error {}: {}", static_cast<int>(code),
-                                       message ? message : ""));
+    impl->errors.push_back(
+        fmt::format("Embree error {}: {}", static_cast<int>(code), message ? message : ""));
 }
 
 /// Inverse transpose of the upper 3x3 of a column-major 4x4 (normals transform by it).
@@ -69,10 +69,9 @@ std::vector<Vec3> placedCorners(const Scene::Impl& s) {
         const Bounds& b = plantBounds[inst.plant];
         if (b.empty()) continue;
         for (int c = 0; c < 8; ++c)
-            corners.push_back(transformPoint(inst.transform,
-                                             Vec3{(c & 1) ? b.max.x : b.min.x,
-                                                  (c & 2) ? b.max.y : b.min.y,
-                                                  (c & 4) ? b.max.z : b.min.z}));
+            corners.push_back(transformPoint(
+                inst.transform, Vec3{(c & 1) ? b.max.x : b.min.x, (c & 2) ? b.max.y : b.min.y,
+                                     (c & 4) ? b.max.z : b.min.z}));
     }
     return corners;
 }
@@ -106,8 +105,8 @@ Palette defaultPalette() {
         const float grey = 0.2126f * b[0] + 0.7152f * b[1] + 0.0722f * b[2];
         auto tone = [&](int c) { return 0.85f * (0.5f * b[c] + 0.5f * grey); };
         p.bark.push_back(Material{{tone(0), tone(1), tone(2)}, 0.04f, 0.7f, 0.0f});
-        p.leaf.push_back(Material{{leaf.baseColor[0], leaf.baseColor[1], leaf.baseColor[2]},
-                                  0.08f, 0.45f, 0.5f});
+        p.leaf.push_back(Material{
+            {leaf.baseColor[0], leaf.baseColor[1], leaf.baseColor[2]}, 0.08f, 0.45f, 0.5f});
     }
     return p;
 }
@@ -168,7 +167,7 @@ std::vector<lsys::Diagnostic> Scene::commit() {
     auto collect = [&]() {
         std::vector<lsys::Diagnostic> out;
         std::lock_guard<std::mutex> lock(s.errorMutex);
-        for (std::string& e : s.errors) out.push_back(lsys::Diagnostic{"", 0, 0, e, ""});
+        for (std::string& e : s.errors) out.push_back(lsys::Diagnostic::general(e));
         s.errors.clear();
         return out;
     };
@@ -203,8 +202,8 @@ std::vector<lsys::Diagnostic> Scene::commit() {
                 if (!p.scene.get()) continue;
                 inst.geometry = GeometryHandle(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE));
                 rtcSetGeometryInstancedScene(inst.geometry.get(), p.scene.get());
-                rtcSetGeometryTransform(inst.geometry.get(), 0,
-                                        RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, inst.transform.m.data());
+                rtcSetGeometryTransform(inst.geometry.get(), 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR,
+                                        inst.transform.m.data());
                 rtcCommitGeometry(inst.geometry.get());
                 rtcAttachGeometryByID(s.top.get(), inst.geometry.get(), k);
             }
@@ -284,6 +283,8 @@ uint64_t Scene::placedTriangleCount() const {
     }
     return n;
 }
-const turtle::SkinnedMesh& Scene::mesh(uint32_t plant) const { return impl_->plants.at(plant).mesh; }
+const turtle::SkinnedMesh& Scene::mesh(uint32_t plant) const {
+    return impl_->plants.at(plant).mesh;
+}
 
 }  // namespace sylva::render

@@ -105,15 +105,15 @@ std::string uriReference(const std::string& fileName) {
     // byte (UTF-8 included) is percent-encoded, so '#', '?', '%', ' ' and ':' survive.
     std::string out;
     for (unsigned char c : fileName) {
-        if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') out += char(c);
-        else out += fmt::format("%{:02X}", unsigned(c));
+        if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~')
+            out += char(c);
+        else
+            out += fmt::format("%{:02X}", unsigned(c));
     }
     return out;
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 ExportMaterial exportMaterial(uint16_t colorIndex, bool organ) {
     ExportMaterial m;
@@ -142,14 +142,14 @@ void appendMesh(SkinnedMesh& dst, const SkinnedMesh& src) {
 
 std::vector<lsys::Diagnostic> checkExportMesh(const Plant& plant, const SkinnedMesh& mesh) {
     std::vector<lsys::Diagnostic> out;
-    auto fail = [&](std::string m) { out.push_back(lsys::Diagnostic{"", 0, 0, std::move(m), ""}); };
+    auto fail = [&](std::string m) { out.push_back(lsys::Diagnostic::general(std::move(m))); };
     const size_t n = mesh.vertexCount();
     if (mesh.normals.size() != n || mesh.uvs.size() != n || mesh.joints.size() != n ||
         mesh.weights.size() != n)
-        fail(fmt::format("the mesh has {} positions but {} normals, {} uvs, {} joints and {} "
-                         "weights",
-                         n, mesh.normals.size(), mesh.uvs.size(), mesh.joints.size(),
-                         mesh.weights.size()));
+        fail(fmt::format(
+            "the mesh has {} positions but {} normals, {} uvs, {} joints and {} "
+            "weights",
+            n, mesh.normals.size(), mesh.uvs.size(), mesh.joints.size(), mesh.weights.size()));
     if (mesh.indices.size() % 3 != 0)
         fail(fmt::format("the mesh has {} triangle indices, not a multiple of 3",
                          mesh.indices.size()));
@@ -172,8 +172,8 @@ std::vector<lsys::Diagnostic> checkExportMesh(const Plant& plant, const SkinnedM
         }
         for (int j = 0; j < 4; ++j)
             if (bones > 0 && mesh.weights[v][j] != 0 && mesh.joints[v][j] >= bones) {
-                fail(fmt::format("vertex {} is bound to bone {} but the skeleton has {} bones",
-                                 v, mesh.joints[v][j], bones));
+                fail(fmt::format("vertex {} is bound to bone {} but the skeleton has {} bones", v,
+                                 mesh.joints[v][j], bones));
                 return out;
             }
     }
@@ -188,8 +188,7 @@ std::vector<lsys::Diagnostic> checkGltfTarget(const fs::path& path, bool binary)
 }
 
 std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant,
-                                        const SkinnedMesh& mesh,
-                                        const MeshExportOptions& options) {
+                                        const SkinnedMesh& mesh, const MeshExportOptions& options) {
     std::vector<lsys::Diagnostic> errors = checkExportMesh(plant, mesh);
     for (lsys::Diagnostic& d : errors) d.file = path.string();
     if (!errors.empty()) return errors;
@@ -293,8 +292,8 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
         int view;
         if (shortIndices) {
             std::vector<uint16_t> s(idx.begin(), idx.end());
-            view = addView(model, appendAligned(buf, s.data(), s.size() * 2), s.size() * 2,
-                           kElements);
+            view =
+                addView(model, appendAligned(buf, s.data(), s.size() * 2), s.size() * 2, kElements);
         } else {
             view = addView(model, appendAligned(buf, idx.data(), idx.size() * 4), idx.size() * 4,
                            kElements);
@@ -320,10 +319,13 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
     }
     for (size_t b = 0; b < bones; ++b) {
         const int32_t p = sk.parent[b];
-        if (p >= 0 && static_cast<size_t>(p) < b) model.nodes[p].children.push_back(int(b));
-        else if (p < 0) scene.nodes.push_back(int(b));
-        else return {error(path, fmt::format("bone {} has parent {}, which does not precede it",
-                                             b, p))};
+        if (p >= 0 && static_cast<size_t>(p) < b)
+            model.nodes[p].children.push_back(int(b));
+        else if (p < 0)
+            scene.nodes.push_back(int(b));
+        else
+            return {
+                error(path, fmt::format("bone {} has parent {}, which does not precede it", b, p))};
     }
     tinygltf::Node meshNode;
     meshNode.name = "plant";
@@ -336,8 +338,7 @@ std::vector<lsys::Diagnostic> writeGltf(const fs::path& path, const Plant& plant
         int view = addView(model, appendAligned(buf, ibm.data(), bones * 64), bones * 64, 0);
         tinygltf::Skin skin;
         skin.name = "skeleton";
-        skin.inverseBindMatrices =
-            addAccessor(model, view, kFloat, TINYGLTF_TYPE_MAT4, bones);
+        skin.inverseBindMatrices = addAccessor(model, view, kFloat, TINYGLTF_TYPE_MAT4, bones);
         for (size_t b = 0; b < bones; ++b) skin.joints.push_back(int(b));
         if (scene.nodes.size() == 1) skin.skeleton = scene.nodes[0];
         model.skins.push_back(std::move(skin));

@@ -144,7 +144,7 @@ uint64_t refinedTriangleCount(const Cage& cage, int level) {
 lsys::Result<Refinement> buildRefinement(const Cage& cage, int level) {
     lsys::Result<Refinement> result;
     auto fail = [&](std::string message) {
-        result.diagnostics.push_back(lsys::Diagnostic{"", 0, 0, std::move(message), ""});
+        result.diagnostics.push_back(lsys::Diagnostic::general(std::move(message)));
     };
     if (level < 0 || level > kMaxSubdivisionLevel) {
         fail(fmt::format("subdivision level {} is outside 0..{}", level, kMaxSubdivisionLevel));

@@ -49,6 +49,16 @@ struct Ring {
 
 }  // namespace
 
+std::vector<int32_t> axisContinuations(const Skeleton& sk) {
+    std::vector<int32_t> next(sk.size(), -1);
+    for (size_t b = 0; b < sk.size(); ++b) {
+        const int32_t p = sk.parent[b];
+        if (p >= 0 && next[size_t(p)] < 0 && sk.order[b] == sk.order[size_t(p)])
+            next[size_t(p)] = int32_t(b);
+    }
+    return next;
+}
+
 Cage buildTubes(const Plant& plant, const TubeOptions& options) {
     Cage cage;
     buildTubes(plant, options, cage);
@@ -72,16 +82,10 @@ void buildTubes(const Plant& plant, const TubeOptions& options, Cage& cage) {
     cage.faceMaterial.clear();
     if (boneCount == 0) return;
 
-    // The continuation of each bone: its first child of the same order.
-    std::vector<int32_t> next(boneCount, -1);
+    const std::vector<int32_t> next = axisContinuations(sk);
     std::vector<char> continues(boneCount, 0);
-    for (size_t b = 0; b < boneCount; ++b) {
-        const int32_t p = sk.parent[b];
-        if (p >= 0 && next[p] < 0 && sk.order[b] == sk.order[p]) {
-            next[p] = int32_t(b);
-            continues[b] = 1;
-        }
-    }
+    for (size_t b = 0; b < boneCount; ++b)
+        if (next[b] >= 0) continues[size_t(next[b])] = 1;
 
     const std::vector<uint16_t> joint = jointIndices(sk);
 

@@ -71,6 +71,12 @@ Cage buildTubes(const Plant& plant, const TubeOptions& options = {});
 /// same topology (a growth frame), they keep their capacity and nothing is allocated for them.
 void buildTubes(const Plant& plant, const TubeOptions& options, Cage& cage);
 
+/// Each bone's continuation along its branch axis: its first child (in creation order) with
+/// the same branching order, or -1. A bone that is its parent's continuation continues the
+/// parent's axis; every other bone, and every root, starts one. The axes of buildTubes, and of
+/// the bone names of animate/'s Rig and its growth.
+std::vector<int32_t> axisContinuations(const Skeleton& skeleton);
+
 /// The largest bone index a vertex can name (Cage and SkinnedMesh joints are uint16, as glTF's
 /// JOINTS_0).
 constexpr size_t kMaxJoint = 65535;
