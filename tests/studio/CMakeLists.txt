@@ -15,8 +15,14 @@ target_compile_definitions(studio_tests PRIVATE
     SYLVA_EXAMPLES_DIR="${CMAKE_SOURCE_DIR}/examples"
     SYLVA_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(studio_tests sylva)
-gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-MeshThreejs.*"
+# The signal tests check that a signal is answered within a second; on two cores a second
+# heavy test beside them can stretch that, so CTest runs them alone.
+set(SYLVA_SIGNAL_TESTS "RenderCli.InterruptLeavesNoPartialFile:LimitsCli.MeshHonoursSigintAndSigtermInEveryStage:LimitsCli.RenderHonoursSigtermWhileWritingALargeImage:LimitsCli.TheFirstCtrlCDuringALongPlantBuildEndsIt")
+gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60
+    TEST_FILTER "-MeshThreejs.*:${SYLVA_SIGNAL_TESTS}"
     PROPERTIES LABELS studio)
+gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${SYLVA_SIGNAL_TESTS}"
+    PROPERTIES LABELS studio RUN_SERIAL TRUE)
 # The .glb written by `sylva mesh`, loaded in three.js (scripts/threejs-check.sh installs three
 # from npm on first use; a failed install fails the test).
 gtest_discover_tests(studio_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "MeshThreejs.*"
